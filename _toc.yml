@@ -1,0 +1,11 @@
+# Table of contents for the srkmk book (Jupyter Book, format jb-book).
+format: jb-book
+root: book/intro
+chapters:
+  - file: notebooks/01_theory
+  - file: notebooks/02_truncation
+  - file: notebooks/03_examples_rn_so3
+  - file: notebooks/04_examples_sym_se3star
+  - file: notebooks/05_underwater_vehicle
+  - file: book/reproduction
+  - file: book/bibliography

@@ -1,0 +1,178 @@
+"""Itô SDEs on manifolds, paper Eq. (1), and their Lie-algebra form (MATH §1–2).
+
+Given an action λ and maps f_0, …, f_m : M → g, the SDE is
+
+    dy = [F_0(y) + ½ Σ_i F_i'(y) F_i(y)] dt + Σ_i F_i(y) dW^i,    F_i(y) = λ_*(f_i(y))(y).
+
+About a base point y_0, with Λ_0(Ω) = λ(Ω, y_0) and g_i(Ω) = dexp⁻¹_Ω(f_i(Λ_0(Ω))),
+y(t) = Λ_0(Ω(t)) where
+
+    dΩ = [g_0(Ω) + ½ Σ_i Dg_i(Ω)[g_i(Ω)]] dt + Σ_i g_i(Ω) dW^i,    Ω(0) = 0.
+
+The ½ Σ Dg_i[g_i] term is the Itô correction missing from the paper's Eq. (5); without
+it SRKMK converges to a different process (MATH §2, and the book's theory chapter).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validation as check
+from .actions import Action
+from .lie import dexp, dexpinv, dexpinv_derivative
+
+_FD_SCALE = np.finfo(float).eps ** (1.0 / 3.0)
+
+
+def directional_derivative(fun: Callable, y: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Central-difference approximation of Dfun(y)[v], batched over paths.
+
+    Uses the step ε = eps^(1/3) (1 + |y|) / |v| per path, which balances the O(ε²)
+    truncation error against the O(eps/ε) rounding error: the relative error is about
+    eps^(2/3) ≈ 4e-11 for smooth ``fun`` (tested in ``tests/test_sde.py``).
+
+    Parameters
+    ----------
+    fun : callable ``(paths, *shape) -> (paths, *out_shape)``
+    y, v : ndarray, shape (paths, *shape)
+    """
+    axes = tuple(range(1, y.ndim))
+    y_norm = np.sqrt(np.sum(y * y, axis=axes))
+    v_norm = np.sqrt(np.sum(v * v, axis=axes))
+    eps = _FD_SCALE * (1.0 + y_norm) / np.where(v_norm > 0, v_norm, 1.0)
+    step = eps.reshape((-1,) + (1,) * (y.ndim - 1)) * v
+    diff = fun(y + step) - fun(y - step)
+    return diff / (2.0 * eps.reshape((-1,) + (1,) * (diff.ndim - 1)))
+
+
+@dataclass(frozen=True)
+class ManifoldSDE:
+    """An Itô SDE (1) on a manifold, defined by an action and maps f_i : M → g.
+
+    Attributes
+    ----------
+    action : Action
+    f0 : callable ``(paths, *state_shape) -> (paths, d)``
+        Drift generator.
+    f : tuple of callables, same signature
+        Diffusion generators f_1, …, f_m.
+    f_jvp : tuple of callables ``(y, dy) -> (paths, d)`` or None
+        Df_i(y)[dy] for i = 1..m. When None, :func:`directional_derivative` is used.
+    """
+
+    action: Action
+    f0: Callable
+    f: tuple[Callable, ...]
+    f_jvp: tuple[Callable, ...] | None = None
+
+    def __post_init__(self):
+        if callable(self.f) or not isinstance(self.f, Sequence) or len(self.f) == 0:
+            raise ValueError(f"`f` must be a non-empty sequence of callables f_1..f_m, got {self.f!r}.")
+        object.__setattr__(self, "f", tuple(self.f))
+        if self.f_jvp is not None:
+            if not isinstance(self.f_jvp, Sequence) or len(self.f_jvp) != len(self.f):
+                raise ValueError(
+                    f"`f_jvp` must hold one Jacobian-vector product per diffusion map ({len(self.f)}), "
+                    f"got {self.f_jvp!r}; pass None to use finite differences."
+                )
+            object.__setattr__(self, "f_jvp", tuple(self.f_jvp))
+
+    @property
+    def n_noise(self) -> int:
+        return len(self.f)
+
+    @property
+    def state_shape(self) -> tuple[int, ...]:
+        return self.action.state_shape
+
+    def _jvp(self, i: int, y: np.ndarray, dy: np.ndarray) -> np.ndarray:
+        """Df_{i+1}(y)[dy]."""
+        if self.f_jvp is not None:
+            return self.f_jvp[i](y, dy)
+        return directional_derivative(self.f[i], y, dy)
+
+    # --- Ambient coefficients of Eq. (1) -------------------------------------------------
+
+    def vector_field(self, fi: Callable, y: np.ndarray) -> np.ndarray:
+        """F_i(y) = λ_*(f_i(y))(y), shape (paths, *state_shape)."""
+        return self.action.generator(fi(y), y)
+
+    def ambient_drift(self, y: np.ndarray) -> np.ndarray:
+        """F_0(y) + ½ Σ_i F_i'(y) F_i(y), shape (paths, *state_shape).
+
+        F_i'(y)[v] = λ_*(Df_i(y)[v])(y) + D_y[λ_*(w)(y)][v] with w = f_i(y) held fixed.
+        """
+        gen, gen_jvp = self.action.generator, self.action.generator_jvp
+        drift = self.vector_field(self.f0, y)
+        for i, fi in enumerate(self.f):
+            w = fi(y)
+            Fi = gen(w, y)
+            drift = drift + 0.5 * (gen(self._jvp(i, y, Fi), y) + gen_jvp(w, y, Fi))
+        return drift
+
+    def ambient_diffusion(self, y: np.ndarray) -> np.ndarray:
+        """[F_1(y), …, F_m(y)] stacked on a last axis, shape (paths, *state_shape, m)."""
+        return np.stack([self.vector_field(fi, y) for fi in self.f], axis=-1)
+
+    # --- The Lie-algebra SDE about a base point ------------------------------------------
+
+    def lie_algebra_sde(self, y0: np.ndarray, q: int | None, ito_correction: bool = True) -> LieAlgebraSDE:
+        """The Ω-SDE of MATH §2 about the base point ``y0`` (paths, *state_shape).
+
+        ``q`` is the dexp⁻¹ truncation index (None: closed form). ``ito_correction=False``
+        gives the paper-literal Eq. (5), which omits ½ Σ Dg_i[g_i].
+        """
+        return LieAlgebraSDE(self, y0, check.truncation_index(q), bool(ito_correction))
+
+
+class LieAlgebraSDE:
+    """Coefficients of the Ω-SDE about a fixed base point (MATH §2), batched over paths.
+
+    ``drift(Ω)`` is (paths, d) and ``diffusion(Ω)`` is (paths, d, m).
+    """
+
+    def __init__(self, sde: ManifoldSDE, y0: np.ndarray, q: int | None, ito_correction: bool):
+        self.sde, self.y0, self.q, self.ito_correction = sde, y0, q, ito_correction
+        self.algebra = sde.action.algebra
+
+    def _g(self, omega, fy):
+        return dexpinv(self.algebra, omega, fy, self.q)
+
+    def _Dg(self, i, omega, y, fy, V):
+        """Dg_i(Ω)[V] = ∂_Ω dexp⁻¹[V](f_i(y)) + dexp⁻¹_Ω(Df_i(y)[λ_*(dexp_Ω V)(y)]), y = Λ_0(Ω)."""
+        alg, act = self.algebra, self.sde.action
+        dy = act.generator(dexp(alg, omega, V), y)
+        return dexpinv_derivative(alg, omega, V, fy, self.q) + self._g(omega, self.sde._jvp(i, y, dy))
+
+    def drift_and_diffusion(self, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        y = self.sde.action.act(omega, self.y0)
+        fys = [fi(y) for fi in self.sde.f]
+        gs = [self._g(omega, fy) for fy in fys]
+        drift = self._g(omega, self.sde.f0(y))
+        if self.ito_correction:
+            for i, (fy, g) in enumerate(zip(fys, gs)):
+                drift = drift + 0.5 * self._Dg(i, omega, y, fy, g)
+        return drift, np.stack(gs, axis=-1)
+
+    def drift(self, omega: np.ndarray) -> np.ndarray:
+        return self.drift_and_diffusion(omega)[0]
+
+    def diffusion(self, omega: np.ndarray) -> np.ndarray:
+        y = self.sde.action.act(omega, self.y0)
+        return np.stack([self._g(omega, fi(y)) for fi in self.sde.f], axis=-1)
+
+    def at_zero(self) -> tuple[np.ndarray, np.ndarray]:
+        """Drift and diffusion at Ω = 0, where Λ_0 = id, dexp⁻¹_0 = id and dexp_0 = id.
+
+        There Dg_i(0)[g_i] = −½[f_i, f_i] + Df_i(y_0)[F_i(y_0)] = Df_i(y_0)[F_i(y_0)], so the
+        drift is f_0(y_0) + ½ Σ Df_i(y_0)[F_i(y_0)] (MATH §2), for every q.
+        """
+        sde, y0 = self.sde, self.y0
+        fys = [fi(y0) for fi in sde.f]
+        drift = sde.f0(y0)
+        if self.ito_correction:
+            for i, fy in enumerate(fys):
+                drift = drift + 0.5 * sde._jvp(i, y0, sde.action.generator(fy, y0))
+        return drift, np.stack(fys, axis=-1)
