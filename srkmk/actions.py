@@ -17,7 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lie import LieAlgebra, abelian, cross, se3, so
+from . import _kernels
+from ._kernels import rows
+from .lie import LieAlgebra, abelian, se3, so
 
 
 @dataclass(frozen=True)
@@ -99,17 +101,12 @@ def isospectral(n: int) -> Action:
 
 def _se3_dual_generator(v, y):
     # λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p)   (MATH §8)
-    w, u, pi, p = v[..., :3], v[..., 3:], y[..., :3], y[..., 3:]
-    return np.concatenate([cross(w, pi) + cross(u, p), cross(w, p)], axis=-1)
+    return rows(_kernels.se3_dual_generator, v, y)
 
 
 def _se3_dual_act(omega, y):
     # Λ((R, r), (π, p)) = (Rπ + r × (Rp), Rp), with (R, r) = exp(Ω) in SE(3)   (MATH §8)
-    g = se3.exp(omega)
-    R, r = g[..., :3, :3], g[..., :3, 3]
-    rotated = (R[..., None, :, :] @ y.reshape(y.shape[:-1] + (2, 3, 1)))[..., 0]
-    Rpi, Rp = rotated[..., 0, :], rotated[..., 1, :]
-    return np.concatenate([Rpi + cross(r, Rp), Rp], axis=-1)
+    return rows(_kernels.se3_dual_act, omega, y)
 
 
 def se3_dual() -> Action:

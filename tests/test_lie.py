@@ -7,15 +7,10 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from srkmk import _kernels
+from srkmk._series import bernoulli_fraction
 from srkmk.lie import (
-    _B,
-    _C,
-    _C1,
-    _DEXP3,
-    _DEXPINV3,
-    _SINC,
     _dexp_block,
-    _bernoulli_fraction,
     abelian,
     ad,
     bernoulli,
@@ -92,7 +87,7 @@ def test_bernoulli():
     assert bernoulli(0) == 1.0 and bernoulli(1) == -0.5
     assert bernoulli(2) == pytest.approx(1 / 6) and bernoulli(4) == pytest.approx(-1 / 30)
     assert all(bernoulli(k) == 0.0 for k in range(3, 30, 2))
-    assert _bernoulli_fraction(12) == Fraction(-691, 2730)
+    assert bernoulli_fraction(12) == Fraction(-691, 2730)
     with pytest.raises(ValueError, match="`k`"):
         bernoulli(-1)
 
@@ -138,56 +133,54 @@ def _derivative_coeffs(coeffs, m):
 
 
 _ALT = {s: [Fraction((-1) ** k, factorial(2 * k + s)) for k in range(70)] for s in (1, 2, 3)}
-_C1_SERIES = [(-1) ** k * _bernoulli_fraction(2 * k + 2) / factorial(2 * k + 2) for k in range(70)]
-COEFFS = [(_SINC, _ALT[1], 0)] + [
-    (f, series, m) for fam, series in ((_B, _ALT[2]), (_C, _ALT[3]), (_C1, _C1_SERIES)) for m, f in enumerate(fam)
-]
+_C1_SERIES = [(-1) ** k * bernoulli_fraction(2 * k + 2) / factorial(2 * k + 2) for k in range(70)]
+_SERIES = {"sinc": _ALT[1], "b": _ALT[2], "c": _ALT[3], "c1": _C1_SERIES}
+COEFFS = [(k, name) for k, name in enumerate(_kernels.COEFFICIENTS)]
 
 
-@pytest.mark.parametrize("f,series,m", COEFFS)
-def test_coefficients_accurate_and_continuous_across_switch(f, series, m):
-    ref = _derivative_coeffs(series, m)
-    x0 = f.x0
-    below, above = f(np.array([np.nextafter(x0, 0)]))[0], f(np.array([np.nextafter(x0, np.inf)]))[0]
+def _coefficient(k, x):
+    return _kernels.coefficient(k, np.atleast_1d(np.asarray(x, dtype=float)))
+
+
+@pytest.mark.parametrize("k,name", COEFFS)
+def test_coefficients_accurate_and_continuous_across_switch(k, name):
+    base = name.rstrip("'")
+    ref = _derivative_coeffs(_SERIES[base], len(name) - len(base))
+    x0 = _kernels._X0[k]
+    below, above = _coefficient(k, np.nextafter(x0, 0))[0], _coefficient(k, np.nextafter(x0, np.inf))[0]
     assert abs(below - above) <= 1e-13 * abs(above)
     for x in [0.0, 1e-10, 1e-4, 0.1, 0.5 * x0, x0 * (1 - 1e-9), x0 * (1 + 1e-9), 1.5 * x0]:
-        assert abs(f(np.array(x)) - _reference(ref, x)) <= 1e-14 * abs(_reference(ref, x))
+        assert abs(_coefficient(k, x)[0] - _reference(ref, x)) <= 1e-14 * abs(_reference(ref, x))
     # a mixed batch uses the closed form only where x > x0 and agrees elementwise
     xs = np.array([1e-6, 0.5 * x0, 1.5 * x0])
-    np.testing.assert_allclose(f(xs), [f(np.array(x)) for x in xs], rtol=1e-15, atol=0)
+    np.testing.assert_array_equal(_coefficient(k, xs), [_coefficient(k, x)[0] for x in xs])
 
 
 def test_c1_closed_form_taylor_values():
-    assert _C1[0](np.array(0.0)) == pytest.approx(1 / 12, rel=1e-15)
-    assert _C1[1](np.array(0.0)) == pytest.approx(1 / 720, rel=1e-15)
-    assert _C1[2](np.array(0.0)) == pytest.approx(2 / 30240, rel=1e-15)
+    c1 = [_coefficient(_kernels.COEFFICIENTS.index(name), 0.0)[0] for name in ("c1", "c1'", "c1''")]
+    assert c1[0] == pytest.approx(1 / 12, rel=1e-15)
+    assert c1[1] == pytest.approx(1 / 720, rel=1e-15)
+    assert c1[2] == pytest.approx(2 / 30240, rel=1e-15)
 
 
-# ---------------------------------------------------------------- psi helper
+# ---------------------------------------------------------------- psi kernels
 
 
-def test_quadratic_series_derivatives_vs_finite_differences():
+@pytest.mark.parametrize("kind", [_kernels.KIND_DEXP, _kernels.KIND_DEXPINV])
+def test_quadratic_series_derivatives_vs_finite_differences(kind):
+    # D psi (so(3) kernel) and D^2 psi (inside the se(3) derivative kernel) against
+    # central differences; eps = 1e-5 gives truncation ~1e-10, rounding ~1e-11.
     rng = np.random.default_rng(5)
     eps = 1e-5
-    for series in (_DEXP3, _DEXPINV3):
-        for theta in (0.3, 1.7, 2.6):
-            w = with_angle(rng, so3, theta)
-            a, b, h = rng.standard_normal((3, 3))
-
-            def apply(w_):
-                psi = series.at(w_, 0)
-                return psi.apply(psi.orbit(h))
-
-            def d1(w_, a_):
-                psi = series.at(w_, 1)
-                return psi.d1(a_, psi.orbit(h))
-
-            fd1 = (apply(w + eps * a) - apply(w - eps * a)) / (2 * eps)
-            np.testing.assert_allclose(d1(w, a), fd1, atol=1e-8)
-            fd2 = (d1(w + eps * b, a) - d1(w - eps * b, a)) / (2 * eps)
-            psi = series.at(w, 2)
-            np.testing.assert_allclose(psi.d2(a, b, psi.orbit(h)), fd2, atol=1e-8)
-            np.testing.assert_allclose(psi.d2(a, b, psi.orbit(h)), psi.d2(b, a, psi.orbit(h)), atol=1e-14)
+    for theta in (0.3, 1.7, 2.6):
+        w = with_angle(rng, so3, theta)[None]
+        a, h = rng.standard_normal((2, 1, 3))
+        fd1 = (_kernels.so3_psi(kind, w + eps * a, h) - _kernels.so3_psi(kind, w - eps * a, h)) / (2 * eps)
+        np.testing.assert_allclose(_kernels.so3_psi_d1(kind, w, a, h), fd1, atol=1e-8)
+        v = np.concatenate([w, rng.standard_normal((1, 3))], axis=1)
+        dv, H = rng.standard_normal((2, 1, 6))
+        fd = (_kernels.se3_psi(kind, v + eps * dv, H) - _kernels.se3_psi(kind, v - eps * dv, H)) / (2 * eps)
+        np.testing.assert_allclose(_kernels.se3_psi_d1(kind, v, dv, H), fd, atol=1e-8)
 
 
 # ---------------------------------------------------------------- dexp / dexpinv

@@ -1,0 +1,271 @@
+"""Strong orders of EM, SRI2 and SRIW1 on a scalar SDE with a known solution (MATH §5, §7),
+and the argument validation of ``solve``/``Solver``.
+
+The SDE (Itô)  dX = −a² sin X cos³X dt + a cos²X dW  has X(t) = arctan(a W_t + tan X_0)
+(Itô's formula: with f(w) = arctan(w + c), f' = cos²X and ½ f'' = −sin X cos³X).
+All step sizes run on the same Brownian paths: increments are drawn on a fine grid and
+aggregated exactly with ``coarsen``; the exact solution uses the summed ΔW.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import srkmk
+from srkmk import EM, SRI2, SRIW1, BrownianPaths, Solver, bootstrap_orders, coarsen, fit_order, solve, sri_step
+
+A = 1.0
+X0 = 0.5
+T = 1.0
+
+
+def drift(x):
+    return -(A**2) * np.sin(x) * np.cos(x) ** 3
+
+
+def diffusion(x):
+    return (A * np.cos(x) ** 2)[..., None]
+
+
+def exact(W_T):
+    return np.arctan(A * W_T + np.tan(X0))
+
+
+def path_errors(tableaux, n_paths, levels, fine_level=12, seed=20240601, chunk=500):
+    """|X_exact(T) − X_h(T)| per path and level, for h = T 2^-ℓ, ℓ in ``levels``.
+
+    Returns {name: ndarray (n_paths, L)}; paths are processed in chunks (memory), every
+    scheme and every level sees the same Brownian paths.
+    """
+    bp = BrownianPaths(n_paths=n_paths, n_noise=1, T=T, n_steps=2**fine_level, seed=seed)
+    out = {t.name: np.empty((n_paths, len(levels))) for t in tableaux}
+    for start in range(0, n_paths, chunk):
+        paths = range(start, min(start + chunk, n_paths))
+        dW_f, I10_f = bp.increments(paths)
+        x_ref = exact(dW_f.sum(axis=0))  # (paths, 1)
+        for li, level in enumerate(levels):
+            factor = 2 ** (fine_level - level)
+            dW, I10 = coarsen(dW_f, I10_f, bp.h, factor)
+            h = bp.h * factor
+            for t in tableaux:
+                x = np.full((len(paths), 1), X0)
+                for n in range(dW.shape[0]):
+                    x = sri_step(t, drift, diffusion, x, h, dW[n], I10[n])
+                out[t.name][start:paths.stop, li] = np.abs(x - x_ref)[:, 0]
+    return out
+
+
+LEVELS = list(range(3, 9))  # h = 2^-3 … 2^-8
+DT = np.array([T * 2.0**-level for level in LEVELS])
+TABLE = [(EM, 0.5), (SRI2, 1.0), (SRIW1, 1.5)]
+
+
+@pytest.fixture(scope="module")
+def errors_2000():
+    return path_errors([t for t, _ in TABLE], n_paths=2000, levels=LEVELS)
+
+
+@pytest.mark.parametrize("tableau, order", TABLE, ids=[t.name for t, _ in TABLE])
+def test_strong_order(errors_2000, tableau, order):
+    pe = errors_2000[tableau.name]
+    assert np.isfinite(pe).all()
+    errors = pe.mean(axis=0)
+    assert np.all(np.diff(errors) < 0), f"{tableau.name}: errors not decreasing with h: {errors}"
+    slope = fit_order(DT, errors)
+    boot = bootstrap_orders(DT, pe, n_bootstrap=500, seed=1)
+    # ±0.15 (the brief's tolerance): the bootstrap SE of the slope at 2000 paths is ≈ 0.01–0.03
+    # (asserted below, so the tolerance is not swamped by noise), the rest covers the
+    # pre-asymptotic bias at h = 2^-3. The gap to the neighbouring order is 0.5, so a scheme
+    # that lost half an order fails.
+    assert boot.std(ddof=1) < 0.05, f"{tableau.name}: order too noisy (SE {boot.std(ddof=1)})"
+    assert abs(slope - order) <= 0.15, f"{tableau.name}: fitted order {slope:.3f}, expected {order}"
+
+
+def test_sriw1_needs_the_true_I10():
+    """Negative control: SRIW1 fed I10 = (h/2) ΔW (ζ dropped) loses order 1.5, on the same paths
+    on which the true I10 gives it. Shows the order test can fail for a wrong random variable."""
+    levels = list(range(5, 11))  # finer h: the ζ-term's order-1 error dominates only there
+    dt = np.array([T * 2.0**-level for level in levels])
+    bp = BrownianPaths(n_paths=1000, n_noise=1, T=T, n_steps=2**10, seed=5)
+    dW_f, I10_f = bp.increments()
+    x_ref = exact(dW_f.sum(axis=0))
+    wrong, right = [], []
+    for level in levels:
+        dW, I10 = coarsen(dW_f, I10_f, bp.h, 2 ** (10 - level))
+        h = T * 2.0**-level
+        x = np.full((1000, 1), X0)
+        y = x.copy()
+        for n in range(dW.shape[0]):
+            x = sri_step(SRIW1, drift, diffusion, x, h, dW[n], 0.5 * h * dW[n])
+            y = sri_step(SRIW1, drift, diffusion, y, h, dW[n], I10[n])
+        wrong.append(np.abs(x - x_ref)[:, 0])
+        right.append(np.abs(y - x_ref)[:, 0])
+    wrong, right = np.array(wrong).T, np.array(right).T
+    slope_wrong = fit_order(dt, wrong.mean(axis=0))
+    slope_right = fit_order(dt, right.mean(axis=0))
+    # Same ±0.15 acceptance band as test_strong_order (bootstrap SE here ≈ 0.015, measured 1.21
+    # for the wrong I10): the correct scheme is inside, the wrong one outside.
+    assert abs(slope_right - 1.5) <= 0.15, slope_right
+    assert slope_wrong < 1.5 - 0.15, f"wrong I10 still gives order {slope_wrong:.3f}"
+
+
+def test_bootstrap_ci(errors_2000):
+    pe = errors_2000["SRIW1"]
+    slope = fit_order(DT, pe.mean(axis=0))
+    boot = bootstrap_orders(DT, pe, n_bootstrap=1000, seed=7)
+    assert boot.shape == (1000,)
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    assert hi - lo > 0
+    assert lo <= slope <= hi
+    # reproducible from its seed
+    assert np.array_equal(boot, bootstrap_orders(DT, pe, n_bootstrap=1000, seed=7))
+
+
+def test_bootstrap_matches_fit_without_resampling():
+    """A 'resample' that keeps every path once reproduces fit_order; check via 1 path."""
+    dt = np.array([0.5, 0.25, 0.125])
+    pe = np.array([[0.4, 0.1, 0.025]])  # one path: every resample is that path, slope 2
+    boot = bootstrap_orders(dt, pe, n_bootstrap=10, seed=0)
+    # 1e-12: exact slope 2 of exact powers of 2 in log space, rounding only.
+    np.testing.assert_allclose(boot, 2.0, rtol=0, atol=1e-12)
+    assert abs(fit_order(dt, pe[0]) - 2.0) < 1e-12
+
+
+def test_fit_order_exact_power_law():
+    dt = 2.0 ** -np.arange(3, 9)
+    assert abs(fit_order(dt, 3.0 * dt**1.5) - 1.5) < 1e-12  # rounding only
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tableau, order", TABLE, ids=[t.name for t, _ in TABLE])
+def test_strong_order_slow(tableau, order):
+    levels = list(range(3, 11))  # h = 2^-3 … 2^-10
+    dt = np.array([T * 2.0**-level for level in levels])
+    pe = path_errors([tableau], n_paths=20000, levels=levels, chunk=1000, seed=777)[tableau.name]
+    slope = fit_order(dt, pe.mean(axis=0))
+    boot = bootstrap_orders(dt, pe, n_bootstrap=500, seed=2)
+    # ±0.1: at 20000 paths the bootstrap SE is ≈ 3× smaller than at 2000 (asserted < 0.02),
+    # and the longer range of h dilutes the pre-asymptotic bias of the coarsest steps.
+    assert boot.std(ddof=1) < 0.02
+    assert abs(slope - order) <= 0.1, f"{tableau.name}: fitted order {slope:.3f}, expected {order}"
+
+
+# --------------------------------------------------------------------------- validation of solve / Solver
+@pytest.fixture(scope="module")
+def auv():
+    return srkmk.auv_sde(), srkmk.initial_value()
+
+
+@pytest.mark.parametrize("h", [0.0, -0.1, float("nan"), float("inf")])
+def test_solve_rejects_bad_h(auv, h):
+    sde, y0 = auv
+    with pytest.raises(ValueError, match="`h`"):
+        solve(sde, y0, 1.0, h)
+
+
+def test_solve_rejects_T_not_multiple_of_h(auv):
+    sde, y0 = auv
+    with pytest.raises(ValueError, match="`T`.*`h`"):
+        solve(sde, y0, 1.0, 0.3)
+
+
+@pytest.mark.parametrize("T", [0.0, -1.0])
+def test_solve_rejects_bad_T(auv, T):
+    sde, y0 = auv
+    with pytest.raises(ValueError, match="`T`"):
+        solve(sde, y0, T, 0.25)
+
+
+@pytest.mark.parametrize("q", [-1, 1.5, "two", True])
+def test_solver_rejects_bad_q(q):
+    with pytest.raises(ValueError, match="`q`"):
+        Solver("SRIW1", q=q)
+
+
+def test_solver_accepts_valid_q():
+    assert Solver("SRIW1", q=None).truncation is None
+    assert Solver("SRIW1", q=0).truncation == 0
+    assert Solver("SRIW1").truncation == srkmk.DEFAULT_Q["SRIW1"]
+
+
+def test_solver_rejects_unknown_scheme():
+    with pytest.raises(ValueError, match="`scheme`"):
+        Solver("RK4")
+
+
+def test_solver_rejects_bad_form():
+    with pytest.raises(ValueError, match="`form`"):
+        Solver("SRIW1", form="bogus")
+
+
+def test_solver_rejects_uncorrected_ambient():
+    with pytest.raises(ValueError, match="`ito_correction=False`.*ambient"):
+        Solver("SRI2", form="ambient", ito_correction=False)
+    Solver("SRI2", form="srkmk", ito_correction=False)  # allowed for the srkmk form
+
+
+def test_solver_rejects_non_bool_ito_correction():
+    with pytest.raises(ValueError, match="`ito_correction`"):
+        Solver("SRI2", ito_correction="yes")
+
+
+def test_solve_rejects_nonfinite_y0(auv):
+    sde, y0 = auv
+    bad = y0.copy()
+    bad[2] = np.nan
+    with pytest.raises(ValueError, match="`y0`"):
+        solve(sde, bad, 1.0, 0.25)
+    bad[2] = np.inf
+    with pytest.raises(ValueError, match="`y0`"):
+        solve(sde, bad, 1.0, 0.25)
+
+
+@pytest.mark.parametrize("shape", [(5,), (7,), (2, 6), (1, 1, 6)])
+def test_solve_rejects_wrong_y0_shape(auv, shape):
+    sde, _ = auv
+    with pytest.raises(ValueError, match="`y0`"):
+        solve(sde, np.ones(shape), 1.0, 0.25, n_paths=3)
+
+
+def test_solve_accepts_per_path_y0(auv):
+    sde, y0 = auv
+    y = np.broadcast_to(y0, (3, 6)).copy()
+    a = solve(sde, y, 0.25, 2**-4, Solver("SRI2"), n_paths=3, seed=1)
+    b = solve(sde, y0, 0.25, 2**-4, Solver("SRI2"), n_paths=3, seed=1)
+    assert np.array_equal(a, b)
+
+
+def test_solve_rejects_non_solver(auv):
+    sde, y0 = auv
+    with pytest.raises(ValueError, match="`solver`"):
+        solve(sde, y0, 1.0, 0.25, "SRIW1")
+
+
+@pytest.fixture(scope="module")
+def two_noise_sde():
+    params = srkmk.AUVParameters(
+        inertia=((3, 1, 2), (1, 0.5, 1.5), (1, 1, 1)),
+        mass=((20, 55, 101), (55, 78, 120), (50, 50, 50)),
+    )
+    sde = srkmk.auv_sde(params)
+    assert sde.n_noise == 2
+    return sde
+
+
+@pytest.mark.parametrize("scheme", ["SRIW1", "SRI2"])
+@pytest.mark.parametrize("form", ["srkmk", "ambient"])
+def test_scalar_schemes_reject_two_noises(two_noise_sde, scheme, form):
+    y0 = srkmk.initial_value()
+    with pytest.raises(ValueError, match=rf"scheme '{scheme}'.*scalar noise"):
+        solve(two_noise_sde, y0, 0.25, 2**-4, Solver(scheme, form=form), n_paths=2)
+
+
+def test_em_runs_with_two_noises(two_noise_sde):
+    y0 = srkmk.initial_value()
+    out = solve(two_noise_sde, y0, 0.25, 2**-4, Solver("EM"), n_paths=3, seed=0)
+    assert out.shape == (3, 6) and np.isfinite(out).all()
+    # SRKMK keeps the Casimirs to rounding (MATH §8), also with two noises.
+    c1, c2 = srkmk.casimirs(out)
+    # 1e-12: 4 steps of group actions on O(1) states; exact invariance up to rounding.
+    np.testing.assert_allclose(c1, 2.0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(c2, 4.0, rtol=0, atol=1e-12)
