@@ -54,12 +54,12 @@ def rows(kernel, *arrays, kind=None, tail=None):
     """
     args = (kind,) if kind is not None else ()
     n = arrays[0].shape[0] if arrays[0].ndim == 2 else -1
-    if n >= 0 and all(a.ndim == 2 and a.shape[0] == n for a in arrays):
+    if n >= 0 and all(a.ndim == 2 and a.shape[0] == n and a.flags.c_contiguous for a in arrays):
         out = kernel(*args, *arrays)  # the common (paths, d) case
         return out if tail is None else out.reshape((n,) + tail)
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
     shape = arrays[0].shape[:-1]
-    out = kernel(*args, *(a.reshape(-1, a.shape[-1]) for a in arrays))
+    out = kernel(*args, *(np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in arrays))
     return out.reshape(shape + (arrays[-1].shape[-1:] if tail is None else tail))
 
 

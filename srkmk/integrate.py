@@ -171,12 +171,12 @@ class Solver:
         tableau.check_noise(sde.n_noise)
         if self.form == "srkmk":
             q, correction, act = self.truncation, self.ito_correction, sde.action.act
-            zero = np.zeros(sde.action.algebra.dim)
+            dim = sde.action.algebra.dim
 
             def srkmk_step(y, h, dW, I10):
                 # Algorithm 3.1: one SRI step for Ω from Ω = 0, then y_{n+1} = λ(Ω_1, y_n).
                 lie = sde.lie_algebra_sde(y, q, correction)
-                x = np.broadcast_to(zero, (y.shape[0], zero.size))
+                x = np.zeros((y.shape[0], dim))
                 omega = sri_step(tableau, lie.drift, lie.diffusion, x, h, dW, I10, at_x=lie.at_zero())
                 return act(omega, y)
 

@@ -425,7 +425,7 @@ def _prepare(algebra, q, **arrays):
 
 
 def _warn_outside_radius(algebra, v):
-    if np.any(algebra.norm(v) >= np.pi):
+    if (algebra.norm(v) >= np.pi).any():
         warnings.warn(
             f"the dexp^{{-1}} series for {algebra.name} is evaluated outside its convergence "
             "radius ||Omega|| < pi (paper Eq. (3)); pass q=None for the closed form.",
@@ -562,14 +562,15 @@ def dexpinv_derivative(algebra, v, dv, h, q=None):
     if q is None:
         return _closed_form(algebra, "dexpinv_closed_derivative", "derivative of dexp^{-1}")(v, dv, h)
     _warn_outside_radius(algebra, v)
+    if q == 0:
+        return np.zeros_like(h)
     coeffs = _dexpinv_coefficients(q)
-    term = h
-    deriv = np.zeros_like(h)
-    out = np.zeros_like(h)
-    for ck in coeffs[1:]:
-        # S_k = [dv, T_{k-1}] + [v, S_{k-1}],  T_k = [v, T_{k-1}]
-        deriv = algebra.bracket(dv, term) + algebra.bracket(v, deriv)
+    # S_k = [dv, T_{k-1}] + [v, S_{k-1}],  T_k = [v, T_{k-1}],  S_1 = [dv, h], T_1 = [v, h]
+    term, deriv = h, algebra.bracket(dv, h)
+    out = coeffs[1] * deriv
+    for ck in coeffs[2:]:
         term = algebra.bracket(v, term)
+        deriv = algebra.bracket(dv, term) + algebra.bracket(v, deriv)
         if ck:
             out = out + ck * deriv
     return out
