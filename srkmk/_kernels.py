@@ -43,6 +43,8 @@ _SINC, _B, _C, _C1 = 0, 1, 4, 7
 _X0 = np.array([_SWITCH[name] for name in COEFFICIENTS])
 _rows = [truncated(SERIES[name], _SWITCH[name]) for name in COEFFICIENTS]
 _NTERMS = np.array([len(row) for row in _rows])
+_X_SMALL = 0.01  # |θ| <= 0.1 covers most SRKMK stages: fewer terms suffice there
+_NTERMS_SMALL = np.array([len(truncated(SERIES[name], _X_SMALL)) for name in COEFFICIENTS])
 _TAYLOR = np.zeros((len(_rows), max(_NTERMS)))
 for _i, _row in enumerate(_rows):
     _TAYLOR[_i, : len(_row)] = _row
@@ -142,16 +144,11 @@ def _closed(k, x):
 def _coef(k, x):
     if x > _X0[k]:
         return _closed(k, x)
-    # Forward summation, stopping once a term falls below unit roundoff of the sum:
-    # the terms decay geometrically, so few are needed at small x.
-    out = _TAYLOR[k, 0]
-    power = 1.0
-    for j in range(1, _NTERMS[k]):
-        power *= x
-        term = _TAYLOR[k, j] * power
-        out += term
-        if abs(term) <= 1.1e-16 * abs(out):
-            break
+    # Horner on as many Taylor terms as [0, x0] needs, or fewer on [0, _X_SMALL].
+    n = _NTERMS_SMALL[k] if x <= _X_SMALL else _NTERMS[k]
+    out = _TAYLOR[k, n - 1]
+    for j in range(n - 2, -1, -1):
+        out = out * x + _TAYLOR[k, j]
     return out
 
 

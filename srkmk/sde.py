@@ -30,8 +30,9 @@ def directional_derivative(fun: Callable, y: np.ndarray, v: np.ndarray) -> np.nd
     """Central-difference approximation of Dfun(y)[v], batched over paths.
 
     Uses the step ε = eps^(1/3) (1 + |y|) / |v| per path, which balances the O(ε²)
-    truncation error against the O(eps/ε) rounding error: the relative error is about
-    eps^(2/3) ≈ 4e-11 for smooth ``fun`` (tested in ``tests/test_sde.py``).
+    truncation error against the O(eps/ε) rounding error: the error relative to
+    ‖Df(y)‖ |v| is about eps^(2/3) ≈ 4e-11 for smooth ``fun`` with derivatives of
+    moderate size (measured ≤ 5e-10 in ``tests/test_sde.py``).
 
     Parameters
     ----------
