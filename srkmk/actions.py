@@ -34,7 +34,8 @@ class Action:
         Shape of one point of M, e.g. ``(3, 3)`` for SO(3).
     act : callable ``(Ω (paths, d), y (paths, *state_shape)) -> (paths, *state_shape)``
     generator : callable ``(v (paths, d), y) -> (paths, *state_shape)``
-    generator_jvp : callable ``(v, y, dy) -> (paths, *state_shape)``
+    generator_jvp : callable ``(v, y, dy) -> (paths, *state_shape)``, optional
+        D_y[λ_*(v)(y)][dy]; when None, :func:`srkmk.directional_derivative` is used.
     """
 
     name: str
@@ -42,7 +43,7 @@ class Action:
     state_shape: tuple[int, ...]
     act: Callable
     generator: Callable
-    generator_jvp: Callable
+    generator_jvp: Callable | None = None
 
 
 def translation(n: int) -> Action:

@@ -220,8 +220,18 @@ def _so3_exp(w):
     return _kernels.rows(_kernels.so3_exp, _last_axis(w, 3, "v", "so(3)"), tail=(3, 3))
 
 
-def _so3_norm(w):
-    return _kernels.rows(_kernels.norm3, w, tail=())
+def _omega_norm(v):
+    # |ω|: for se(3) too, since the spectrum of ad_v depends on ω only
+    return _kernels.rows(_kernels.norm3, v, tail=())
+
+
+def _closed_forms(psi, psi_d1):
+    """dexp⁻¹, its derivative and dexp from a ψ-kernel pair of :mod:`srkmk._kernels`."""
+    return dict(
+        dexpinv_closed=lambda v, h: _kernels.rows(psi, v, h, kind=_kernels.KIND_DEXPINV),
+        dexpinv_closed_derivative=lambda v, dv, h: _kernels.rows(psi_d1, v, dv, h, kind=_kernels.KIND_DEXPINV),
+        dexp_closed=lambda v, h: _kernels.rows(psi, v, h, kind=_kernels.KIND_DEXP),
+    )
 
 
 so3 = LieAlgebra(
@@ -232,12 +242,10 @@ so3 = LieAlgebra(
     vee=vee3,
     bracket=lambda a, b: _kernels.rows(_kernels.cross, a, b),
     exp=_so3_exp,
-    norm=_so3_norm,
-    # J^{-1} = I - W/2 + c1 W^2, c1 = (1 - (theta/2) cot(theta/2))/theta^2
-    dexpinv_closed=lambda w, h: _kernels.rows(_kernels.so3_psi, w, h, kind=_kernels.KIND_DEXPINV),
-    dexpinv_closed_derivative=lambda w, dw, h: _kernels.rows(_kernels.so3_psi_d1, w, dw, h, kind=_kernels.KIND_DEXPINV),
+    norm=_omega_norm,
+    # J^{-1} = I - W/2 + c1 W^2, c1 = (1 - (theta/2) cot(theta/2))/theta^2, and
     # J = I + ((1 - cos theta)/theta^2) W + ((theta - sin theta)/theta^3) W^2
-    dexp_closed=lambda w, h: _kernels.rows(_kernels.so3_psi, w, h, kind=_kernels.KIND_DEXP),
+    **_closed_forms(_kernels.so3_psi, _kernels.so3_psi_d1),
 )
 """so(3) in vector form ``omega in R^3``: ``ad_omega = hat(omega)``, bracket = cross."""
 
@@ -261,11 +269,6 @@ def _se3_exp(v):
     return _kernels.rows(_kernels.se3_exp, _last_axis(v, 6, "v", "se(3)"), tail=(4, 4))
 
 
-def _se3_norm(v):
-    # the spectrum of ad_v depends on omega only
-    return _kernels.rows(_kernels.norm3, v, tail=())
-
-
 se3 = LieAlgebra(
     name="se(3)",
     dim=6,
@@ -275,11 +278,9 @@ se3 = LieAlgebra(
     # [(w1, u1), (w2, u2)] = (w1 x w2, w1 x u2 - w2 x u1)
     bracket=lambda a, b: _kernels.rows(_kernels.se3_bracket, a, b),
     exp=_se3_exp,
-    norm=_se3_norm,
+    norm=_omega_norm,
     # Phi(v)(h, k) = (psi(w) h, D psi(w)[u] h + psi(w) k) for psi = J^{-1}, J [PC05]
-    dexpinv_closed=lambda v, h: _kernels.rows(_kernels.se3_psi, v, h, kind=_kernels.KIND_DEXPINV),
-    dexpinv_closed_derivative=lambda v, dv, h: _kernels.rows(_kernels.se3_psi_d1, v, dv, h, kind=_kernels.KIND_DEXPINV),
-    dexp_closed=lambda v, h: _kernels.rows(_kernels.se3_psi, v, h, kind=_kernels.KIND_DEXP),
+    **_closed_forms(_kernels.se3_psi, _kernels.se3_psi_d1),
 )
 """se(3) in vector form ``v = (omega, u) in R^6`` (angular part first) [PC05].
 

@@ -110,7 +110,11 @@ class ManifoldSDE:
         for i, fi in enumerate(self.f):
             w = fi(y)
             Fi = gen(w, y)
-            drift = drift + 0.5 * (gen(self._jvp(i, y, Fi), y) + gen_jvp(w, y, Fi))
+            if gen_jvp is None:
+                dgen = directional_derivative(lambda z, w=w: gen(w, z), y, Fi)
+            else:
+                dgen = gen_jvp(w, y, Fi)
+            drift = drift + 0.5 * (gen(self._jvp(i, y, Fi), y) + dgen)
         return drift
 
     def ambient_diffusion(self, y: np.ndarray) -> np.ndarray:

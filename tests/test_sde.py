@@ -339,3 +339,16 @@ def test_manifold_sde_validation():
         ManifoldSDE(action, f, [f], f_jvp=[f, f])
     sde = ManifoldSDE(action, f, [f, f])
     assert sde.n_noise == 2 and sde.state_shape == (6,)
+
+
+def test_user_action_without_generator_jvp_uses_finite_differences():
+    # A user-built Action may omit generator_jvp: the ambient drift then differentiates
+    # the generator numerically (error ~ eps^(2/3) relative, so 1e-8 is ample).
+    import srkmk as sk
+
+    exact = sk.se3_dual()
+    user = sk.Action(exact.name, exact.algebra, exact.state_shape, exact.act, exact.generator)
+    base = sk.auv_sde()
+    numeric = sk.ManifoldSDE(user, base.f0, base.f, base.f_jvp)
+    y = np.random.default_rng(3).standard_normal((5, 6))
+    np.testing.assert_allclose(numeric.ambient_drift(y), base.ambient_drift(y), rtol=1e-8, atol=1e-8)
