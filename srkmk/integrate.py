@@ -21,8 +21,8 @@ from .tableaux import SRITableau, get_scheme
 DEFAULT_Q = {"EM": 0, "SRI2": 0, "SRIW1": 2}
 
 
-def _weighted(b: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Σ_k b[..., k] w[:, k]: diffusion (paths, D, m) times noise weights (paths, m)."""
+def _weighted(b: np.ndarray, w) -> np.ndarray:
+    """Σ_k b[..., k] w[:, k]: diffusion (paths, D, m) times noise weights (paths, m) or a scalar."""
     if b.shape[-1] == 1:
         return b[..., 0] * w
     return (b @ w[:, :, None])[..., 0]
@@ -77,7 +77,6 @@ def sri_step(
                 value = value + B[i, j] * _weighted(b_vals[j], noise)
         return value
 
-    ones = np.ones_like(dW)
     for i in range(t.stages):
         if t.needs_a[i]:
             if t.h0_is_x[i]:
@@ -92,7 +91,7 @@ def sri_step(
                     bx = diffusion(x)
                 b_vals[i] = bx
             else:
-                b_vals[i] = diffusion(stage(i, t.A1, t.B1, sqrt_h * ones))
+                b_vals[i] = diffusion(stage(i, t.A1, t.B1, sqrt_h))  # B1 ≠ 0 only for m = 1
     # X' = X + Σ α_i a(H0_i) h + Σ (β1_i ΔW + β2_i I_(1,1)/√h + β3_i I_(1,0)/h + β4_i I_(1,1,1)/h) b(H1_i)
     # with I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6 (scalar noise).
     terms = [(t.beta1, dW)]

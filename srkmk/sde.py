@@ -135,7 +135,8 @@ class ManifoldSDE:
 class LieAlgebraSDE:
     """Coefficients of the Ω-SDE about a fixed base point (MATH §2), batched over paths.
 
-    ``drift(Ω)`` is (paths, d) and ``diffusion(Ω)`` is (paths, d, m).
+    ``drift(Ω)`` is (paths, d) and ``diffusion(Ω)`` is (paths, d, m); ``at_zero()`` gives
+    both at Ω = 0 cheaply.
     """
 
     def __init__(self, sde: ManifoldSDE, y0: np.ndarray, q: int | None, ito_correction: bool):
@@ -151,20 +152,18 @@ class LieAlgebraSDE:
         dy = act.generator(dexp(alg, omega, V), y)
         return dexpinv_derivative(alg, omega, V, fy, self.q) + self._g(omega, self.sde._jvp(i, y, dy))
 
-    def drift_and_diffusion(self, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def drift(self, omega: np.ndarray) -> np.ndarray:
+        """g_0(Ω) + ½ Σ_i Dg_i(Ω)[g_i(Ω)] (without the sum if ``ito_correction`` is off)."""
         y = self.sde.action.act(omega, self.y0)
-        fys = [fi(y) for fi in self.sde.f]
-        gs = [self._g(omega, fy) for fy in fys]
         drift = self._g(omega, self.sde.f0(y))
         if self.ito_correction:
-            for i, (fy, g) in enumerate(zip(fys, gs)):
-                drift = drift + 0.5 * self._Dg(i, omega, y, fy, g)
-        return drift, np.stack(gs, axis=-1)
-
-    def drift(self, omega: np.ndarray) -> np.ndarray:
-        return self.drift_and_diffusion(omega)[0]
+            for i, fi in enumerate(self.sde.f):
+                fy = fi(y)
+                drift = drift + 0.5 * self._Dg(i, omega, y, fy, self._g(omega, fy))
+        return drift
 
     def diffusion(self, omega: np.ndarray) -> np.ndarray:
+        """[g_1(Ω), …, g_m(Ω)] stacked on a last axis."""
         y = self.sde.action.act(omega, self.y0)
         return np.stack([self._g(omega, fi(y)) for fi in self.sde.f], axis=-1)
 

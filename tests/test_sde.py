@@ -229,12 +229,12 @@ def test_ito_correction_at_zero_auv(auv, q):
 
 @pytest.mark.parametrize("q", [None, 0, 2])
 @pytest.mark.parametrize("ito", [True, False])
-def test_at_zero_matches_drift_and_diffusion(auv, q, ito):
+def test_at_zero_matches_drift_and_diffusion_at_zero(auv, q, ito):
     sde, _ = auv
     y0 = _states(12, 5)
     lie = sde.lie_algebra_sde(y0, q, ito)
     a0, b0 = lie.at_zero()
-    a, b = lie.drift_and_diffusion(np.zeros((5, 6)))
+    a, b = lie.drift(np.zeros((5, 6))), lie.diffusion(np.zeros((5, 6)))
     assert b0.shape == b.shape == (5, 6, 1)
     assert relerr(a0, a) <= 1e-14
     assert relerr(b0, b) <= 1e-15
