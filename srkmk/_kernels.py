@@ -43,8 +43,11 @@ _SINC, _B, _C, _C1 = 0, 1, 4, 7
 _X0 = np.array([_SWITCH[name] for name in COEFFICIENTS])
 _rows = [truncated(SERIES[name], _SWITCH[name]) for name in COEFFICIENTS]
 _NTERMS = np.array([len(row) for row in _rows])
-_X_SMALL = 0.01  # |θ| <= 0.1 covers most SRKMK stages: fewer terms suffice there
-_NTERMS_SMALL = np.array([len(truncated(SERIES[name], _X_SMALL)) for name in COEFFICIENTS])
+# Shorter Taylor polynomials suffice for smaller x: _NTERMS_TIER[k, t] terms reach unit
+# roundoff on [0, _TIERS[t]] (SRKMK stages mostly have θ² well below 1).
+_TIERS = np.array([1e-3, 1e-2, 0.1, 0.5])
+_NTERMS_TIER = np.array([[len(truncated(SERIES[name], min(t, _SWITCH[name]))) for t in _TIERS]
+                         for name in COEFFICIENTS])
 _TAYLOR = np.zeros((len(_rows), max(_NTERMS)))
 for _i, _row in enumerate(_rows):
     _TAYLOR[_i, : len(_row)] = _row
@@ -65,8 +68,11 @@ def rows(kernel, *arrays, kind=None, tail=None):
     return out.reshape(shape + (arrays[-1].shape[-1:] if tail is None else tail))
 
 
-_jit = njit(cache=True, nogil=True)
-_inline = njit(cache=True, inline="always")
+# Fused multiply-add and reassociation let LLVM pipeline the row loops (about 1.5x faster);
+# results stay within a few ulp of strict IEEE evaluation (tests/test_lie.py checks 1e-14).
+_FASTMATH = {"contract", "reassoc", "nsz"}
+_jit = njit(cache=True, nogil=True, fastmath=_FASTMATH)
+_inline = njit(cache=True, inline="always", fastmath=_FASTMATH)
 
 
 @_jit
@@ -144,8 +150,12 @@ def _closed(k, x):
 def _coef(k, x):
     if x > _X0[k]:
         return _closed(k, x)
-    # Horner on as many Taylor terms as [0, x0] needs, or fewer on [0, _X_SMALL].
-    n = _NTERMS_SMALL[k] if x <= _X_SMALL else _NTERMS[k]
+    # Horner on as many Taylor terms as the smallest tier containing x needs.
+    n = _NTERMS[k]
+    for t in range(_TIERS.shape[0]):
+        if x <= _TIERS[t]:
+            n = _NTERMS_TIER[k, t]
+            break
     out = _TAYLOR[k, n - 1]
     for j in range(n - 2, -1, -1):
         out = out * x + _TAYLOR[k, j]

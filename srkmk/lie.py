@@ -497,6 +497,11 @@ def dexp(algebra, v, h, q=None):
     ndarray, shape (..., d)
     """
     q, (v, h) = _prepare(algebra, q, v=v, h=h)
+    return _dexp(algebra, v, h, q)
+
+
+def _dexp(algebra, v, h, q):
+    """:func:`dexp` without input checks, for the integrator's inner loop."""
     if q is not None:
         return _ad_series(algebra, v, h, _dexp_coefficients(q))
     if algebra.dexp_closed is not None:
@@ -535,7 +540,14 @@ def dexpinv(algebra, v, h, q=None):
     """
     q, (v, h) = _prepare(algebra, q, v=v, h=h)
     if q is None:
-        return _closed_form(algebra, "dexpinv_closed", "dexp^{-1}")(v, h)
+        _closed_form(algebra, "dexpinv_closed", "dexp^{-1}")
+    return _dexpinv(algebra, v, h, q)
+
+
+def _dexpinv(algebra, v, h, q):
+    """:func:`dexpinv` without input checks, for the integrator's inner loop."""
+    if q is None:
+        return algebra.dexpinv_closed(v, h)
     _warn_outside_radius(algebra, v)
     return _ad_series(algebra, v, h, _dexpinv_coefficients(q))
 
@@ -561,7 +573,14 @@ def dexpinv_derivative(algebra, v, dv, h, q=None):
     """
     q, (v, dv, h) = _prepare(algebra, q, v=v, dv=dv, h=h)
     if q is None:
-        return _closed_form(algebra, "dexpinv_closed_derivative", "derivative of dexp^{-1}")(v, dv, h)
+        _closed_form(algebra, "dexpinv_closed_derivative", "derivative of dexp^{-1}")
+    return _dexpinv_derivative(algebra, v, dv, h, q)
+
+
+def _dexpinv_derivative(algebra, v, dv, h, q):
+    """:func:`dexpinv_derivative` without input checks, for the integrator's inner loop."""
+    if q is None:
+        return algebra.dexpinv_closed_derivative(v, dv, h)
     _warn_outside_radius(algebra, v)
     if q == 0:
         return np.zeros_like(h)

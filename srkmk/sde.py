@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _validation as check
 from .actions import Action
-from .lie import dexp, dexpinv, dexpinv_derivative
+from .lie import _closed_form, _dexp, _dexpinv, _dexpinv_derivative
 
 _FD_SCALE = np.finfo(float).eps ** (1.0 / 3.0)
 
@@ -142,15 +142,18 @@ class LieAlgebraSDE:
     def __init__(self, sde: ManifoldSDE, y0: np.ndarray, q: int | None, ito_correction: bool):
         self.sde, self.y0, self.q, self.ito_correction = sde, y0, q, ito_correction
         self.algebra = sde.action.algebra
+        if q is None:  # fail here, not deep inside a step, if there is no closed form
+            _closed_form(self.algebra, "dexpinv_closed", "dexp^{-1}")
+            _closed_form(self.algebra, "dexpinv_closed_derivative", "derivative of dexp^{-1}")
 
     def _g(self, omega, fy):
-        return dexpinv(self.algebra, omega, fy, self.q)
+        return _dexpinv(self.algebra, omega, fy, self.q)
 
     def _Dg(self, i, omega, y, fy, V):
         """Dg_i(Ω)[V] = ∂_Ω dexp⁻¹[V](f_i(y)) + dexp⁻¹_Ω(Df_i(y)[λ_*(dexp_Ω V)(y)]), y = Λ_0(Ω)."""
         alg, act = self.algebra, self.sde.action
-        dy = act.generator(dexp(alg, omega, V), y)
-        return dexpinv_derivative(alg, omega, V, fy, self.q) + self._g(omega, self.sde._jvp(i, y, dy))
+        dy = act.generator(_dexp(alg, omega, V, None), y)
+        return _dexpinv_derivative(alg, omega, V, fy, self.q) + self._g(omega, self.sde._jvp(i, y, dy))
 
     def drift(self, omega: np.ndarray) -> np.ndarray:
         """g_0(Ω) + ½ Σ_i Dg_i(Ω)[g_i(Ω)] (without the sum if ``ito_correction`` is off)."""
