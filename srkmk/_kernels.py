@@ -190,6 +190,11 @@ def _comb(s, a, t, b):
 
 
 @_inline
+def _scale(s, a):
+    return (s * a[0], s * a[1], s * a[2])
+
+
+@_inline
 def _add(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
@@ -270,6 +275,17 @@ def norm3(v):
 
 
 @_jit
+def scale_columns(y, s):
+    """``y[i, j] s[j]`` for an (n, d) array ``y`` and a (d,) array ``s`` (numpy broadcasts
+    this product over a last axis of length 6 several times slower)."""
+    out = np.empty_like(y)
+    for i in range(y.shape[0]):
+        for j in range(y.shape[1]):
+            out[i, j] = y[i, j] * s[j]
+    return out
+
+
+@_jit
 def cross(a, b):
     out = np.empty_like(a)
     for i in range(a.shape[0]):
@@ -286,6 +302,78 @@ def se3_bracket(v1, v2):
         _put(out, i, 0, _cross(w1, w2))
         _put(out, i, 3, _comb(1.0, _cross(w1, u2), -1.0, _cross(w2, u1)))
     return out
+
+
+@_inline
+def _bracket(w1, u1, w2, u2):
+    # se(3): [(ω1, u1), (ω2, u2)] = (ω1×ω2, ω1×u2 − ω2×u1); so(3) is the subalgebra u = 0
+    return _cross(w1, w2), _comb(1.0, _cross(w1, u2), -1.0, _cross(w2, u1))
+
+
+@_inline
+def _get_pair(arr, i):
+    """Row i of an (n, 6) se(3) array as (ω, u), or of an (n, 3) so(3) array as (ω, 0)."""
+    return _get(arr, i, 0), (_get(arr, i, 3) if arr.shape[1] == 6 else (0.0, 0.0, 0.0))
+
+
+@_inline
+def _put_pair(arr, i, w, u):
+    _put(arr, i, 0, w)
+    if arr.shape[1] == 6:
+        _put(arr, i, 3, u)
+
+
+@_inline
+def _outside(w):
+    # the dexp⁻¹ series converges for |ω| < π (the spectrum of ad_v depends on ω only)
+    return math.sqrt(_dot(w, w)) >= math.pi
+
+
+@_jit
+def ad_series(coeffs, v, H):
+    """Σ_k coeffs[k] ad_v^k(h) per row of (n, 3) so(3) or (n, 6) se(3) arrays.
+
+    Returns the (n, d) sums and whether some row has |ω| ≥ π (outside the radius of
+    the dexp⁻¹ series).
+    """
+    out = np.empty_like(H)
+    outside = False
+    for i in range(H.shape[0]):
+        w, u = _get_pair(v, i)
+        outside |= _outside(w)
+        tw, tu = _get_pair(H, i)  # T_k = ad_v^k h
+        sw, su = _scale(coeffs[0], tw), _scale(coeffs[0], tu)
+        for k in range(1, coeffs.shape[0]):
+            tw, tu = _bracket(w, u, tw, tu)
+            sw, su = _comb(1.0, sw, coeffs[k], tw), _comb(1.0, su, coeffs[k], tu)
+        _put_pair(out, i, sw, su)
+    return out, outside
+
+
+@_jit
+def ad_series_derivative(coeffs, v, dv, H):
+    """d/ds Σ_k coeffs[k] ad_{v + s dv}^k(h) at s = 0 per row, as :func:`ad_series`.
+
+    D(ad_v^k h)[dv] = S_k with S_k = [dv, T_{k-1}] + [v, S_{k-1}], T_k = ad_v^k h, S_0 = 0.
+    Returns the (n, d) derivatives and the |ω| ≥ π flag.
+    """
+    out = np.empty_like(H)
+    outside = False
+    for i in range(H.shape[0]):
+        w, u = _get_pair(v, i)
+        a, b = _get_pair(dv, i)
+        outside |= _outside(w)
+        tw, tu = _get_pair(H, i)
+        sw, su = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)  # S_k
+        ow, ou = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        for k in range(1, coeffs.shape[0]):
+            dw, du = _bracket(a, b, tw, tu)
+            vw, vu = _bracket(w, u, sw, su)
+            sw, su = _add(dw, vw), _add(du, vu)
+            tw, tu = _bracket(w, u, tw, tu)
+            ow, ou = _comb(1.0, ow, coeffs[k], sw), _comb(1.0, ou, coeffs[k], su)
+        _put_pair(out, i, ow, ou)
+    return out, outside
 
 
 @_jit

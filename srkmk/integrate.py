@@ -28,6 +28,14 @@ def _weighted(b: np.ndarray, w) -> np.ndarray:
     return (b @ w[:, :, None])[..., 0]
 
 
+def _accumulate(total: np.ndarray, term: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """total + term, in place unless ``total`` is still the step's input ``x``."""
+    if total is x:
+        return x + term
+    total += term
+    return total
+
+
 def sri_step(
     tableau: SRITableau,
     drift: Callable,
@@ -60,7 +68,7 @@ def sri_step(
     #   H0_i = X + Σ_j A0_ij a(H0_j) h + Σ_j B0_ij b(H1_j) I_(1,0)/h
     #   H1_i = X + Σ_j A1_ij a(H0_j) h + Σ_j B1_ij b(H1_j) √h
     t = tableau
-    sqrt_h = np.sqrt(h)
+    sqrt_h = float(np.sqrt(h))
     ax, bx = at_x if at_x is not None else (None, None)
     a_vals: list[np.ndarray | None] = [None] * t.stages
     b_vals: list[np.ndarray | None] = [None] * t.stages
@@ -68,13 +76,13 @@ def sri_step(
     if "I10" in t.random_variables and I10 is None:
         raise ValueError(f"`I10` is required by scheme {t.name!r}; pass I_(1,0) increments.")
 
-    def stage(i, A, B, noise):
+    def stage(entries, noise):
         value = x
-        for j in range(i):
-            if A[i, j]:
-                value = value + (A[i, j] * h) * a_vals[j]
-            if B[i, j]:
-                value = value + B[i, j] * _weighted(b_vals[j], noise)
+        for j, A, B in entries:
+            if A:
+                value = _accumulate(value, (A * h) * a_vals[j], x)
+            if B:
+                value = _accumulate(value, _weighted(b_vals[j], B * noise), x)
         return value
 
     for i in range(t.stages):
@@ -84,30 +92,37 @@ def sri_step(
                     ax = drift(x)
                 a_vals[i] = ax
             else:
-                a_vals[i] = drift(stage(i, t.A0, t.B0, i10_over_h))
+                a_vals[i] = drift(stage(t.h0_entries[i], i10_over_h))
         if t.needs_b[i]:
             if t.h1_is_x[i]:
                 if bx is None:
                     bx = diffusion(x)
                 b_vals[i] = bx
             else:
-                b_vals[i] = diffusion(stage(i, t.A1, t.B1, sqrt_h))  # B1 ≠ 0 only for m = 1
+                b_vals[i] = diffusion(stage(t.h1_entries[i], sqrt_h))  # B1 ≠ 0 only for m = 1
     # X' = X + Σ α_i a(H0_i) h + Σ (β1_i ΔW + β2_i I_(1,1)/√h + β3_i I_(1,0)/h + β4_i I_(1,1,1)/h) b(H1_i)
-    # with I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6 (scalar noise).
-    terms = [(t.beta1, dW)]
-    if t.beta2.any():
-        terms.append((t.beta2, (dW * dW - h) / (2.0 * sqrt_h)))
-    if t.beta3.any():
-        terms.append((t.beta3, i10_over_h))
-    if t.beta4.any():
-        terms.append((t.beta4, (dW * dW - 3.0 * h) * dW / (6.0 * h)))
+    # with I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6 (scalar noise); the noise
+    # weights of all stages are formed at once, (stages, paths, m).
+    weights = None
+    for k, beta in t.beta_terms:
+        if k == 0:
+            noise = dW
+        elif k == 1:
+            noise = (dW * dW - h) / (2.0 * sqrt_h)
+        elif k == 2:
+            noise = i10_over_h
+        else:
+            noise = (dW * dW - 3.0 * h) * dW / (6.0 * h)
+        if weights is None:
+            weights = beta * noise
+        else:
+            weights += beta * noise
     out = x
-    for i in range(t.stages):
-        if t.alpha[i]:
-            out = out + (t.alpha[i] * h) * a_vals[i]
-        weights = [beta[i] * noise for beta, noise in terms if beta[i]]
-        if weights:
-            out = out + _weighted(b_vals[i], sum(weights[1:], weights[0]))
+    for i, alpha in enumerate(t.alpha.tolist()):
+        if alpha:
+            out = _accumulate(out, (alpha * h) * a_vals[i], x)
+        if t.has_noise[i]:
+            out = _accumulate(out, _weighted(b_vals[i], weights[i]), x)
     return out
 
 

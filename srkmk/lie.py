@@ -93,6 +93,13 @@ class LieAlgebra:
         ``(v, dv, h) -> (..., d)``, ``d/ds dexp^{-1}_{v + s dv}(h)`` at ``s = 0``.
     dexp_closed : callable or None
         ``(v, h) -> (..., d)``, closed-form ``dexp_v(h)``.
+    ad_series : callable or None
+        ``(coeffs, v, h) -> ((..., d), bool)``, compiled ``sum_k coeffs[k] ad_v^k(h)``
+        for a 1-d float array ``coeffs``, and whether ``norm(v) >= pi`` anywhere.
+        When None, the series is summed with ``bracket``.
+    ad_series_derivative : callable or None
+        ``(coeffs, v, dv, h) -> ((..., d), bool)``, ``d/ds`` of that sum at
+        ``v + s dv``, ``s = 0``, and the same flag.
     """
 
     name: str
@@ -106,6 +113,8 @@ class LieAlgebra:
     dexpinv_closed: Callable | None = None
     dexpinv_closed_derivative: Callable | None = None
     dexp_closed: Callable | None = None
+    ad_series: Callable | None = None
+    ad_series_derivative: Callable | None = None
 
 
 # ----------------------------------------------------------------------------
@@ -225,12 +234,24 @@ def _omega_norm(v):
     return _kernels.rows(_kernels.norm3, v, tail=())
 
 
-def _closed_forms(psi, psi_d1):
-    """dexp⁻¹, its derivative and dexp from a ψ-kernel pair of :mod:`srkmk._kernels`."""
+def _series_rows(kernel, coeffs, *arrays):
+    """Apply a series kernel of :mod:`srkmk._kernels` to ``(..., d)`` arrays of one shape."""
+    shape = arrays[-1].shape
+    if len(shape) == 2 and all(a.flags.c_contiguous for a in arrays):
+        return kernel(coeffs, *arrays)  # the common (paths, d) case
+    out, outside = kernel(coeffs, *[np.ascontiguousarray(a.reshape(-1, shape[-1])) for a in arrays])
+    return out.reshape(shape), outside
+
+
+def _compiled_forms(psi, psi_d1):
+    """dexp⁻¹, its derivative and dexp from a ψ-kernel pair of :mod:`srkmk._kernels`,
+    and the compiled ad-series (so(3) and se(3) share the se(3) series kernels)."""
     return dict(
         dexpinv_closed=lambda v, h: _kernels.rows(psi, v, h, kind=_kernels.KIND_DEXPINV),
         dexpinv_closed_derivative=lambda v, dv, h: _kernels.rows(psi_d1, v, dv, h, kind=_kernels.KIND_DEXPINV),
         dexp_closed=lambda v, h: _kernels.rows(psi, v, h, kind=_kernels.KIND_DEXP),
+        ad_series=lambda coeffs, v, h: _series_rows(_kernels.ad_series, coeffs, v, h),
+        ad_series_derivative=lambda coeffs, v, dv, h: _series_rows(_kernels.ad_series_derivative, coeffs, v, dv, h),
     )
 
 
@@ -245,7 +266,7 @@ so3 = LieAlgebra(
     norm=_omega_norm,
     # J^{-1} = I - W/2 + c1 W^2, c1 = (1 - (theta/2) cot(theta/2))/theta^2, and
     # J = I + ((1 - cos theta)/theta^2) W + ((theta - sin theta)/theta^3) W^2
-    **_closed_forms(_kernels.so3_psi, _kernels.so3_psi_d1),
+    **_compiled_forms(_kernels.so3_psi, _kernels.so3_psi_d1),
 )
 """so(3) in vector form ``omega in R^3``: ``ad_omega = hat(omega)``, bracket = cross."""
 
@@ -280,7 +301,7 @@ se3 = LieAlgebra(
     exp=_se3_exp,
     norm=_omega_norm,
     # Phi(v)(h, k) = (psi(w) h, D psi(w)[u] h + psi(w) k) for psi = J^{-1}, J [PC05]
-    **_closed_forms(_kernels.se3_psi, _kernels.se3_psi_d1),
+    **_compiled_forms(_kernels.se3_psi, _kernels.se3_psi_d1),
 )
 """se(3) in vector form ``v = (omega, u) in R^6`` (angular part first) [PC05].
 
@@ -425,8 +446,8 @@ def _prepare(algebra, q, **arrays):
     return q, np.broadcast_arrays(*checked)
 
 
-def _warn_outside_radius(algebra, v):
-    if (algebra.norm(v) >= np.pi).any():
+def _warn_outside_radius(algebra, outside):
+    if outside:
         warnings.warn(
             f"the dexp^{{-1}} series for {algebra.name} is evaluated outside its convergence "
             "radius ||Omega|| < pi (paper Eq. (3)); pass q=None for the closed form.",
@@ -435,27 +456,65 @@ def _warn_outside_radius(algebra, v):
         )
 
 
+def _coefficient_array(coeffs):
+    out = np.array(coeffs)
+    out.flags.writeable = False
+    return out
+
+
 @lru_cache(maxsize=None)
 def _dexp_coefficients(q):
     # dexp: 1/(k+1)!, k = 0..q
-    return tuple(1.0 / factorial(k + 1) for k in range(q + 1))
+    return _coefficient_array([1.0 / factorial(k + 1) for k in range(q + 1)])
 
 
 @lru_cache(maxsize=None)
 def _dexpinv_coefficients(q):
     # dexp^{-1}: B_k/k!, k = 0..q
-    return tuple(float(bernoulli_fraction(k) / factorial(k)) for k in range(q + 1))
+    return _coefficient_array([float(bernoulli_fraction(k) / factorial(k)) for k in range(q + 1)])
 
 
-def _ad_series(algebra, v, h, coeffs):
-    """``sum_k coeffs[k] ad_v^k(h)``."""
+def _outside_radius(algebra, v):
+    return bool((algebra.norm(v) >= np.pi).any())
+
+
+def _ad_series(algebra, v, h, coeffs, check_radius=True):
+    """``(sum_k coeffs[k] ad_v^k(h), whether algebra.norm(v) >= pi anywhere)``.
+
+    Compiled when the algebra has ``ad_series``; otherwise summed with ``bracket``
+    (and the flag is False unless ``check_radius``).
+    """
+    if algebra.ad_series is not None:
+        return algebra.ad_series(coeffs, v, h)
     term = h
     out = coeffs[0] * h
     for ck in coeffs[1:]:
         term = algebra.bracket(v, term)
         if ck:
             out = out + ck * term
-    return out
+    return out, check_radius and _outside_radius(algebra, v)
+
+
+def _ad_series_derivative(algebra, v, dv, h, coeffs):
+    """``d/ds sum_k coeffs[k] ad_{v + s dv}^k(h)`` at ``s = 0``, and the flag of :func:`_ad_series`.
+
+    Term by term, ``D(ad_v^k h)[dv] = S_k`` with ``S_k = [dv, T_{k-1}] + [v, S_{k-1}]``,
+    ``T_k = ad_v^k h``, ``S_0 = 0``.
+    """
+    if algebra.ad_series_derivative is not None:
+        return algebra.ad_series_derivative(coeffs, v, dv, h)
+    outside = _outside_radius(algebra, v)
+    if len(coeffs) == 1:
+        return np.zeros_like(h), outside
+    # S_1 = [dv, h], T_1 = [v, h]
+    term, deriv = h, algebra.bracket(dv, h)
+    out = coeffs[1] * deriv
+    for ck in coeffs[2:]:
+        term = algebra.bracket(v, term)
+        deriv = algebra.bracket(dv, term) + algebra.bracket(v, deriv)
+        if ck:
+            out = out + ck * deriv
+    return out, outside
 
 
 def _dexp_block(algebra, v, h):
@@ -503,7 +562,7 @@ def dexp(algebra, v, h, q=None):
 def _dexp(algebra, v, h, q):
     """:func:`dexp` without input checks, for the integrator's inner loop."""
     if q is not None:
-        return _ad_series(algebra, v, h, _dexp_coefficients(q))
+        return _ad_series(algebra, v, h, _dexp_coefficients(q), check_radius=False)[0]
     if algebra.dexp_closed is not None:
         return algebra.dexp_closed(v, h)
     return _dexp_block(algebra, v, h)
@@ -548,8 +607,9 @@ def _dexpinv(algebra, v, h, q):
     """:func:`dexpinv` without input checks, for the integrator's inner loop."""
     if q is None:
         return algebra.dexpinv_closed(v, h)
-    _warn_outside_radius(algebra, v)
-    return _ad_series(algebra, v, h, _dexpinv_coefficients(q))
+    out, outside = _ad_series(algebra, v, h, _dexpinv_coefficients(q))
+    _warn_outside_radius(algebra, outside)
+    return out
 
 
 def dexpinv_derivative(algebra, v, dv, h, q=None):
@@ -581,16 +641,6 @@ def _dexpinv_derivative(algebra, v, dv, h, q):
     """:func:`dexpinv_derivative` without input checks, for the integrator's inner loop."""
     if q is None:
         return algebra.dexpinv_closed_derivative(v, dv, h)
-    _warn_outside_radius(algebra, v)
-    if q == 0:
-        return np.zeros_like(h)
-    coeffs = _dexpinv_coefficients(q)
-    # S_k = [dv, T_{k-1}] + [v, S_{k-1}],  T_k = [v, T_{k-1}],  S_1 = [dv, h], T_1 = [v, h]
-    term, deriv = h, algebra.bracket(dv, h)
-    out = coeffs[1] * deriv
-    for ck in coeffs[2:]:
-        term = algebra.bracket(v, term)
-        deriv = algebra.bracket(dv, term) + algebra.bracket(v, deriv)
-        if ck:
-            out = out + ck * deriv
+    out, outside = _ad_series_derivative(algebra, v, dv, h, _dexpinv_coefficients(q))
+    _warn_outside_radius(algebra, outside)
     return out

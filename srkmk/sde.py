@@ -48,6 +48,13 @@ def directional_derivative(fun: Callable, y: np.ndarray, v: np.ndarray) -> np.nd
     return diff / (2.0 * eps.reshape((-1,) + (1,) * (diff.ndim - 1)))
 
 
+def _stack_last(columns: list[np.ndarray]) -> np.ndarray:
+    """Stack m arrays (paths, d) on a new last axis: (paths, d, m); a view when m = 1."""
+    if len(columns) == 1:
+        return columns[0][..., None]
+    return np.stack(columns, axis=-1)
+
+
 @dataclass(frozen=True)
 class ManifoldSDE:
     """An Itô SDE (1) on a manifold, defined by an action and maps f_i : M → g.
@@ -149,26 +156,34 @@ class LieAlgebraSDE:
     def _g(self, omega, fy):
         return _dexpinv(self.algebra, omega, fy, self.q)
 
-    def _Dg(self, i, omega, y, fy, V):
-        """Dg_i(Ω)[V] = ∂_Ω dexp⁻¹[V](f_i(y)) + dexp⁻¹_Ω(Df_i(y)[λ_*(dexp_Ω V)(y)]), y = Λ_0(Ω)."""
-        alg, act = self.algebra, self.sde.action
-        dy = act.generator(_dexp(alg, omega, V, None), y)
-        return _dexpinv_derivative(alg, omega, V, fy, self.q) + self._g(omega, self.sde._jvp(i, y, dy))
-
     def drift(self, omega: np.ndarray) -> np.ndarray:
-        """g_0(Ω) + ½ Σ_i Dg_i(Ω)[g_i(Ω)] (without the sum if ``ito_correction`` is off)."""
-        y = self.sde.action.act(omega, self.y0)
-        drift = self._g(omega, self.sde.f0(y))
-        if self.ito_correction:
-            for i, fi in enumerate(self.sde.f):
-                fy = fi(y)
-                drift = drift + 0.5 * self._Dg(i, omega, y, fy, self._g(omega, fy))
-        return drift
+        """g_0(Ω) + ½ Σ_i Dg_i(Ω)[g_i(Ω)] (without the sum if ``ito_correction`` is off).
+
+        With y = Λ_0(Ω) and dy_i = λ_*(dexp_Ω g_i)(y) (MATH §2),
+
+            Dg_i(Ω)[g_i] = ∂_Ω dexp⁻¹[g_i](f_i(y)) + dexp⁻¹_Ω(Df_i(y)[dy_i]),
+
+        and since dexp⁻¹_Ω is linear, the drift is evaluated with one dexp⁻¹ for g_0 and
+        the Df_i terms together: dexp⁻¹_Ω(f_0(y) + ½ Σ Df_i(y)[dy_i]) + ½ Σ ∂_Ω dexp⁻¹[g_i](f_i(y)).
+        """
+        alg, act, sde = self.algebra, self.sde.action, self.sde
+        y = act.act(omega, self.y0)
+        h = sde.f0(y)
+        if not self.ito_correction:
+            return self._g(omega, h)
+        derivatives = []
+        for i, fi in enumerate(sde.f):
+            fy = fi(y)
+            g = self._g(omega, fy)
+            dy = act.generator(_dexp(alg, omega, g, None), y)
+            h = h + 0.5 * sde._jvp(i, y, dy)
+            derivatives.append(_dexpinv_derivative(alg, omega, g, fy, self.q))
+        return self._g(omega, h) + 0.5 * sum(derivatives[1:], derivatives[0])
 
     def diffusion(self, omega: np.ndarray) -> np.ndarray:
         """[g_1(Ω), …, g_m(Ω)] stacked on a last axis."""
         y = self.sde.action.act(omega, self.y0)
-        return np.stack([self._g(omega, fi(y)) for fi in self.sde.f], axis=-1)
+        return _stack_last([self._g(omega, fi(y)) for fi in self.sde.f])
 
     def at_zero(self) -> tuple[np.ndarray, np.ndarray]:
         """Drift and diffusion at Ω = 0, where Λ_0 = id, dexp⁻¹_0 = id and dexp_0 = id.
@@ -182,4 +197,4 @@ class LieAlgebraSDE:
         if self.ito_correction:
             for i, fy in enumerate(fys):
                 drift = drift + 0.5 * sde._jvp(i, y0, sde.action.generator(fy, y0))
-        return drift, np.stack(fys, axis=-1)
+        return drift, _stack_last(fys)

@@ -28,6 +28,10 @@ def _matrix(s: int, entries: dict[tuple[int, int], Fr]) -> np.ndarray:
     return out
 
 
+def _row_entries(A: np.ndarray, B: np.ndarray, i: int) -> tuple:
+    return tuple((j, float(A[i, j]), float(B[i, j])) for j in range(i) if A[i, j] or B[i, j])
+
+
 @dataclass(frozen=True)
 class SRITableau:
     """The coefficients of an explicit SRI scheme (Rößler 2010).
@@ -46,6 +50,13 @@ class SRITableau:
         Whether a(H0_i), b(H1_i) enter the step at all (derived).
     h0_is_x, h1_is_x : tuple of bool, length s
         Whether stage H0_i, H1_i equals X, so a(X), b(X) can be reused (derived).
+    h0_entries, h1_entries : tuple, length s
+        Per row i, ``(j, A_ij, B_ij)`` for the nonzero entries of (A0, B0), (A1, B1) as
+        Python floats (derived; indexing numpy arrays costs more per step than the arithmetic).
+    beta_terms : tuple of (k, ndarray (s, 1, 1))
+        β_1 and the nonzero β_2..β_4 (k = 0..3), shaped to weight (stages, paths, m) (derived).
+    has_noise : tuple of bool, length s
+        Whether some β_k[i] ≠ 0 (derived).
     citation : str
     A0, A1, B0, B1 : ndarray, shape (s, s)
         Strictly lower-triangular stage matrices.
@@ -71,6 +82,10 @@ class SRITableau:
     needs_b: tuple[bool, ...] = field(init=False, repr=False)
     h0_is_x: tuple[bool, ...] = field(init=False, repr=False)
     h1_is_x: tuple[bool, ...] = field(init=False, repr=False)
+    h0_entries: tuple = field(init=False, repr=False)
+    h1_entries: tuple = field(init=False, repr=False)
+    beta_terms: tuple = field(init=False, repr=False)
+    has_noise: tuple[bool, ...] = field(init=False, repr=False)
 
     def __post_init__(self):
         s = len(self.alpha)
@@ -95,6 +110,11 @@ class SRITableau:
         }
         for key, value in derived.items():
             object.__setattr__(self, key, tuple(bool(v) for v in value))
+        object.__setattr__(self, "h0_entries", tuple(_row_entries(self.A0, self.B0, i) for i in range(s)))
+        object.__setattr__(self, "h1_entries", tuple(_row_entries(self.A1, self.B1, i) for i in range(s)))
+        object.__setattr__(self, "beta_terms", tuple(
+            (k, beta[:, None, None]) for k, beta in enumerate(betas) if k == 0 or beta.any()))
+        object.__setattr__(self, "has_noise", tuple(bool(v) for v in betas.any(axis=0)))
 
     @property
     def stages(self) -> int:

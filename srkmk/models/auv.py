@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _kernels
 from .. import _validation as check
 from ..actions import se3_dual
 from ..sde import ManifoldSDE
@@ -61,7 +62,13 @@ class AUVParameters:
 def _linear_generator(scale: np.ndarray):
     """f(y) = −diag(scale) y, batched over paths: (paths, 6) -> (paths, 6)."""
     neg = -scale
-    return lambda y: y * neg
+
+    def f(y):
+        if y.ndim == 2 and y.dtype == np.float64 and y.flags.c_contiguous:  # the integrator's (paths, 6)
+            return _kernels.scale_columns(y, neg)
+        return y * neg
+
+    return f
 
 
 def _linear_jvp(fi):
