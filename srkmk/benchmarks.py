@@ -29,7 +29,7 @@ FIGURE1 = {"levels": list(range(7, 15)), "ref_level": 16, "n_paths": 1000}
 def measure(solver: Solver, n_paths: int, level: int) -> tuple[float, float]:
     """(path-steps per second, peak traced memory in MB) of one solve on the AUV, T = 1."""
     sde, y0 = auv_sde(), initial_value()
-    solve(sde, y0, 1.0, 2.0**-2, solver, n_paths=4)  # compile and warm up
+    solve(sde, y0, 1.0, 2.0**-6, solver, n_paths=4)  # compile and warm up
     tracemalloc.start()
     start = time.perf_counter()
     solve(sde, y0, 1.0, 2.0**-level, solver, n_paths=n_paths, seed=1)
