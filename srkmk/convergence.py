@@ -85,8 +85,7 @@ class ConvergenceStudy:
     ref_level: int
 
     def to_dict(self) -> dict:
-        out = asdict(self)
-        return out
+        return asdict(self)
 
     def to_json(self, path) -> None:
         with open(path, "w") as fh:
