@@ -76,11 +76,23 @@ class ManifoldSDE:
     f_jvp: tuple[Callable, ...] | None = None
 
     def __post_init__(self):
-        if callable(self.f) or not isinstance(self.f, Sequence) or len(self.f) == 0:
-            raise ValueError(f"`f` must be a non-empty sequence of callables f_1..f_m, got {self.f!r}.")
+        if not isinstance(self.action, Action):
+            raise ValueError(
+                f"`action` must be an srkmk Action, got {type(self.action).__name__}; "
+                "e.g. srkmk.se3_dual() or srkmk.Action(name, algebra, state_shape, act, generator)."
+            )
+        if not callable(self.f0):
+            raise ValueError(f"`f0` must be a callable M -> g, got {self.f0!r}.")
+        if (callable(self.f) or not isinstance(self.f, Sequence) or len(self.f) == 0
+                or not all(callable(fi) for fi in self.f)):
+            raise ValueError(
+                f"`f` must be a non-empty sequence of callables f_1..f_m, got {self.f!r}; "
+                "for one noise pass f=(f1,)."
+            )
         object.__setattr__(self, "f", tuple(self.f))
         if self.f_jvp is not None:
-            if not isinstance(self.f_jvp, Sequence) or len(self.f_jvp) != len(self.f):
+            if (not isinstance(self.f_jvp, Sequence) or len(self.f_jvp) != len(self.f)
+                    or not all(callable(j) for j in self.f_jvp)):
                 raise ValueError(
                     f"`f_jvp` must hold one Jacobian-vector product per diffusion map ({len(self.f)}), "
                     f"got {self.f_jvp!r}; pass None to use finite differences."

@@ -352,3 +352,22 @@ def test_user_action_without_generator_jvp_uses_finite_differences():
     numeric = sk.ManifoldSDE(user, base.f0, base.f, base.f_jvp)
     y = np.random.default_rng(3).standard_normal((5, 6))
     np.testing.assert_allclose(numeric.ambient_drift(y), base.ambient_drift(y), rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"action": "se3"}, "`action`"),
+        ({"f0": 3.0}, "`f0`"),
+        ({"f": ()}, "`f`"),
+        ({"f": (1.0,)}, "`f`"),
+        ({"f_jvp": (None,)}, "`f_jvp`"),
+    ],
+)
+def test_manifold_sde_rejects_bad_input(kwargs, match):
+    import srkmk as sk
+
+    base = sk.auv_sde()
+    args = {"action": base.action, "f0": base.f0, "f": base.f, "f_jvp": base.f_jvp, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        sk.ManifoldSDE(**args)
