@@ -298,9 +298,9 @@ def se3_bracket(v1, v2):
     # [(ω1, u1), (ω2, u2)] = (ω1×ω2, ω1×u2 − ω2×u1)
     out = np.empty_like(v1)
     for i in range(v1.shape[0]):
-        w1, u1, w2, u2 = _get(v1, i, 0), _get(v1, i, 3), _get(v2, i, 0), _get(v2, i, 3)
-        _put(out, i, 0, _cross(w1, w2))
-        _put(out, i, 3, _comb(1.0, _cross(w1, u2), -1.0, _cross(w2, u1)))
+        w, u = _bracket(_get(v1, i, 0), _get(v1, i, 3), _get(v2, i, 0), _get(v2, i, 3))
+        _put(out, i, 0, w)
+        _put(out, i, 3, u)
     return out
 
 
