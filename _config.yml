@@ -1,6 +1,8 @@
 # Jupyter Book configuration for the srkmk reproduction book.
 # Everything here must work offline: no launch buttons, no thebe, no repository
-# links, no intersphinx mappings.
+# links, no intersphinx mappings, no analytics, and no script loaded from a CDN
+# (MathJax is served from the book's own _static/, see `sphinx:` below; the
+# check is tests/test_book.py::test_book_loads_no_remote_scripts).
 title: "srkmk: Strong SRKMK methods for Itô SDEs on manifolds"
 author: "The srkmk authors (reproducing Muniz, Ehrhardt, Günther & Winkler)"
 copyright: "2025"
@@ -44,6 +46,9 @@ html:
   comments:
     hypothesis: false
     utterances: false
+  analytics:
+    google_analytics_id: ""
+    plausible_analytics_domain: ""
 
 launch_buttons:
   notebook_interface: classic
@@ -59,7 +64,14 @@ repository:
   branch: main
 
 sphinx:
+  extra_extensions:
+    # Serves MathJax 3.2.2 (JS + CHTML woff fonts, bundled in the wheel) from the book:
+    # copies it to _build/html/_static/mathjax/ and sets mathjax_path to
+    # mathjax/tex-chtml.js itself, overriding any mathjax_path set here.
+    - sphinx-mathjax-offline
   config:
+    # ipywidgets outputs would otherwise add require.js and the widget manager from a CDN
+    nb_ipywidgets_js: {}
     numfig: true
     math_numfig: true
     math_eqref_format: "({number})"

@@ -29,8 +29,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ._jit import helper as _helper
+from ._jit import inline as _inline
+from ._jit import jit as _jit
 from ._series import SERIES, truncated
 
 KIND_DEXP, KIND_DEXPINV = 0, 1
@@ -48,31 +50,32 @@ _NTERMS = np.array([len(row) for row in _rows])
 _TIERS = np.array([1e-3, 1e-2, 0.1, 0.5])
 _NTERMS_TIER = np.array([[len(truncated(SERIES[name], min(t, _SWITCH[name]))) for t in _TIERS]
                          for name in COEFFICIENTS])
+_FAST_X = float(_TIERS[1])
+_FAST_TERMS = int(_NTERMS_TIER[:, 1].max())  # terms that reach unit roundoff on [0, _FAST_X] for every coefficient
 _TAYLOR = np.zeros((len(_rows), max(_NTERMS)))
 for _i, _row in enumerate(_rows):
     _TAYLOR[_i, : len(_row)] = _row
 
+
+
 def rows(kernel, *arrays, kind=None, tail=None):
     """Apply a row kernel to ``(..., d)`` float arrays: broadcast, flatten, call, reshape.
 
-    ``tail`` is the trailing output shape (default: that of the last array).
+    ``tail`` is the trailing output shape (default: that of the last array). Kernels that
+    return ``(out, flag)`` get ``(reshaped out, flag)`` back.
     """
     args = (kind,) if kind is not None else ()
     n = arrays[0].shape[0] if arrays[0].ndim == 2 else -1
     if n >= 0 and all(a.ndim == 2 and a.shape[0] == n and a.flags.c_contiguous for a in arrays):
-        out = kernel(*args, *arrays)  # the common (paths, d) case
-        return out if tail is None else out.reshape((n,) + tail)
-    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
-    shape = arrays[0].shape[:-1]
-    out = kernel(*args, *(np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in arrays))
-    return out.reshape(shape + (arrays[-1].shape[-1:] if tail is None else tail))
-
-
-# Fused multiply-add and reassociation let LLVM pipeline the row loops (about 1.5x faster);
-# results stay within a few ulp of strict IEEE evaluation (tests/test_lie.py checks 1e-14).
-_FASTMATH = {"contract", "reassoc", "nsz"}
-_jit = njit(cache=True, nogil=True, fastmath=_FASTMATH)
-_inline = njit(cache=True, inline="always", fastmath=_FASTMATH)
+        result = kernel(*args, *arrays)  # the common (paths, d) case
+        shape = (n,) + (arrays[-1].shape[-1:] if tail is None else tail)
+    else:
+        arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
+        result = kernel(*args, *(np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in arrays))
+        shape = arrays[0].shape[:-1] + (arrays[-1].shape[-1:] if tail is None else tail)
+    if isinstance(result, tuple):
+        return result[0].reshape(shape), result[1]
+    return result.reshape(shape)
 
 
 @_jit
@@ -146,8 +149,8 @@ def _closed(k, x):
     return -(g2 + 2.0 * _dc1_closed(x)) / x
 
 
-@_inline
-def _coef(k, x):
+@_helper
+def _coef_tiered(k, x):
     if x > _X0[k]:
         return _closed(k, x)
     # Horner on as many Taylor terms as the smallest tier containing x needs.
@@ -162,6 +165,18 @@ def _coef(k, x):
     return out
 
 
+@_inline
+def _coef(k, x):
+    """Coefficient k at x = θ² ≥ 0. SRKMK stages mostly have x ≤ 1e-2, where a fixed number
+    of Taylor terms, unrolled, reaches unit roundoff; larger x take the tiered path."""
+    if x <= _FAST_X:
+        out = _TAYLOR[k, _FAST_TERMS - 1]
+        for j in range(_FAST_TERMS - 2, -1, -1):
+            out = out * x + _TAYLOR[k, j]
+        return out
+    return _coef_tiered(np.int64(k), x)  # one compiled slow path for every k, not one per literal k
+
+
 @_jit
 def coefficient(k, x):
     """Coefficient ``COEFFICIENTS[k]`` at each entry of the 1-d array ``x >= 0``."""
@@ -173,45 +188,56 @@ def coefficient(k, x):
 
 # --- 3-vector arithmetic on tuples ---------------------------------------------------
 
-@_inline
-def _cross(a, b):
+@_helper
+def cross3(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@_inline
-def _dot(a, b):
+@_helper
+def dot3(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@_inline
-def _comb(s, a, t, b):
+@_helper
+def comb3(s, a, t, b):
     """s a + t b."""
     return (s * a[0] + t * b[0], s * a[1] + t * b[1], s * a[2] + t * b[2])
 
 
-@_inline
-def _scale(s, a):
+@_helper
+def scale3(s, a):
     return (s * a[0], s * a[1], s * a[2])
 
 
-@_inline
-def _add(a, b):
+@_helper
+def add3(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@_inline
+@_helper
 def _get(arr, i, offset):
     return (arr[i, offset], arr[i, offset + 1], arr[i, offset + 2])
 
 
-@_inline
+@_helper
 def _put(arr, i, offset, v):
     arr[i, offset], arr[i, offset + 1], arr[i, offset + 2] = v[0], v[1], v[2]
 
 
+@_helper
+def get3(vec, offset):
+    """Entries offset..offset+2 of a 1-d array as a tuple."""
+    return (vec[offset], vec[offset + 1], vec[offset + 2])
+
+
+@_helper
+def put3(vec, offset, v):
+    vec[offset], vec[offset + 1], vec[offset + 2] = v[0], v[1], v[2]
+
+
 # --- ψ(W) = I + pW + rW² and its derivatives at one row ---------------------------------
 
-@_inline
+@_helper
 def _coefficients(kind, x, order):
     """(p, p', p'', r, r', r'') of the given kind; derivatives above ``order`` are 0."""
     p1 = p2 = r1 = r2 = 0.0
@@ -230,40 +256,157 @@ def _coefficients(kind, x, order):
     return p, p1, p2, r, r1, r2
 
 
-@_inline
+@_helper
 def _psi(co, w, h):
     # ψ(ω)h = h + p ω×h + r ω×(ω×h)
-    wh = _cross(w, h)
-    return _add(h, _comb(co[0], wh, co[3], _cross(w, wh)))
+    wh = cross3(w, h)
+    return add3(h, comb3(co[0], wh, co[3], cross3(w, wh)))
 
 
-@_inline
+@_helper
 def _psi_d1(co, w, a, h):
     # Dψ[a]h = p a×h + r (a×(ω×h) + ω×(a×h)) + 2(ω·a)(p' ω×h + r' ω×(ω×h))
-    wh = _cross(w, h)
-    wwh = _cross(w, wh)
-    ah = _cross(a, h)
-    wa2 = 2.0 * _dot(w, a)
-    first = _comb(co[0], ah, co[3], _add(_cross(a, wh), _cross(w, ah)))
-    return _add(first, _comb(wa2 * co[1], wh, wa2 * co[4], wwh))
+    wh = cross3(w, h)
+    wwh = cross3(w, wh)
+    ah = cross3(a, h)
+    wa2 = 2.0 * dot3(w, a)
+    first = comb3(co[0], ah, co[3], add3(cross3(a, wh), cross3(w, ah)))
+    return add3(first, comb3(wa2 * co[1], wh, wa2 * co[4], wwh))
 
 
-@_inline
+@_helper
 def _psi_d2(co, w, a, b, h):
     # D²ψ[a,b]h, see the module docstring
     p1, p2, r, r1, r2 = co[1], co[2], co[3], co[4], co[5]
-    wh = _cross(w, h)
-    wwh = _cross(w, wh)
-    ah, bh = _cross(a, h), _cross(b, h)
-    wa2, wb2, ab2 = 2.0 * _dot(w, a), 2.0 * _dot(w, b), 2.0 * _dot(a, b)
-    out = _comb(r, _add(_cross(a, bh), _cross(b, ah)), wb2 * p1, ah)
-    out = _add(out, _comb(wb2 * r1, _add(_cross(a, wh), _cross(w, ah)), ab2 * p1, wh))
-    out = _add(out, _comb(ab2 * r1, wwh, wa2 * p1, bh))
-    out = _add(out, _comb(wa2 * r1, _add(_cross(b, wh), _cross(w, bh)), wa2 * wb2 * p2, wh))
-    return _add(out, _comb(wa2 * wb2 * r2, wwh, 0.0, wwh))
+    wh = cross3(w, h)
+    wwh = cross3(w, wh)
+    ah, bh = cross3(a, h), cross3(b, h)
+    wa2, wb2, ab2 = 2.0 * dot3(w, a), 2.0 * dot3(w, b), 2.0 * dot3(a, b)
+    out = comb3(r, add3(cross3(a, bh), cross3(b, ah)), wb2 * p1, ah)
+    out = add3(out, comb3(wb2 * r1, add3(cross3(a, wh), cross3(w, ah)), ab2 * p1, wh))
+    out = add3(out, comb3(ab2 * r1, wwh, wa2 * p1, bh))
+    out = add3(out, comb3(wa2 * r1, add3(cross3(b, wh), cross3(w, bh)), wa2 * wb2 * p2, wh))
+    return add3(out, comb3(wa2 * wb2 * r2, wwh, 0.0, wwh))
 
 
-# --- Batched kernels ---------------------------------------------------------------------
+# --- Row helpers on tuples, shared by the batched kernels below and by srkmk._fused -------
+
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+@_helper
+def bracket(w1, u1, w2, u2):
+    # se(3): [(ω1, u1), (ω2, u2)] = (ω1×ω2, ω1×u2 − ω2×u1); so(3) is the subalgebra u = 0
+    return cross3(w1, w2), comb3(1.0, cross3(w1, u2), -1.0, cross3(w2, u1))
+
+
+@_helper
+def outside_radius(w):
+    # the dexp⁻¹ series converges for |ω| < π (the spectrum of ad_v depends on ω only)
+    return math.sqrt(dot3(w, w)) >= math.pi
+
+
+@_helper
+def singular(kind, x):
+    """Whether dexp_ω is singular to working precision: θ = |ω| within ~1e-8 of 2πk, k ≥ 1."""
+    return kind == KIND_DEXPINV and x > 1.0 and abs(math.sin(0.5 * math.sqrt(x))) < 1e-8
+
+
+@_helper
+def series(coeffs, w, u, hw, hu):
+    """Σ_k coeffs[k] ad_v^k(h) for v = (ω, u), h = (hw, hu) in se(3) (u = hu = 0: so(3))."""
+    tw, tu = hw, hu  # T_k = ad_v^k h
+    sw, su = scale3(coeffs[0], tw), scale3(coeffs[0], tu)
+    for k in range(1, coeffs.shape[0]):
+        tw, tu = bracket(w, u, tw, tu)
+        sw, su = comb3(1.0, sw, coeffs[k], tw), comb3(1.0, su, coeffs[k], tu)
+    return sw, su
+
+
+@_helper
+def series_derivative(coeffs, w, u, a, b, hw, hu):
+    """d/ds Σ_k coeffs[k] ad_{v + s dv}^k(h) at s = 0, dv = (a, b).
+
+    D(ad_v^k h)[dv] = S_k with S_k = [dv, T_{k-1}] + [v, S_{k-1}], T_k = ad_v^k h, S_0 = 0.
+    """
+    tw, tu = hw, hu
+    sw, su = ZERO3, ZERO3  # S_k
+    ow, ou = ZERO3, ZERO3
+    for k in range(1, coeffs.shape[0]):
+        dw, du = bracket(a, b, tw, tu)
+        vw, vu = bracket(w, u, sw, su)
+        sw, su = add3(dw, vw), add3(du, vu)
+        tw, tu = bracket(w, u, tw, tu)
+        ow, ou = comb3(1.0, ow, coeffs[k], sw), comb3(1.0, ou, coeffs[k], su)
+    return ow, ou
+
+
+@_helper
+def so3_psi_row(kind, w, h):
+    """ψ(ω)h for the function of ``kind``, and whether it is singular there."""
+    x = dot3(w, w)
+    return _psi(_coefficients(kind, x, 0), w, h), singular(kind, x)
+
+
+@_helper
+def so3_psi_d1_row(kind, w, a, h):
+    x = dot3(w, w)
+    return _psi_d1(_coefficients(kind, x, 1), w, a, h), singular(kind, x)
+
+
+@_helper
+def se3_psi_row(kind, w, u, h, k):
+    # Ψ(v)(h, k) = (ψ(ω)h, Dψ(ω)[u]h + ψ(ω)k)
+    x = dot3(w, w)
+    co = _coefficients(kind, x, 1)
+    return _psi(co, w, h), add3(_psi_d1(co, w, u, h), _psi(co, w, k)), singular(kind, x)
+
+
+@_helper
+def se3_psi_d1_row(kind, w, u, a, b, h, k):
+    # DΨ(v)[(a, b)](h, k) = (Dψ[a]h, D²ψ[u, a]h + Dψ[b]h + Dψ[a]k)
+    x = dot3(w, w)
+    co = _coefficients(kind, x, 2)
+    second = add3(_psi_d2(co, w, u, a, h), add3(_psi_d1(co, w, b, h), _psi_d1(co, w, a, k)))
+    return _psi_d1(co, w, a, h), second, singular(kind, x)
+
+
+@_helper
+def rotation_coefficients(w):
+    """(sin θ/θ, (1 − cos θ)/θ²) for Rodrigues' formula."""
+    x = dot3(w, w)
+    return _coef(_SINC, x), _coef(_B, x)
+
+
+@_helper
+def rotate(sinc, b, w, x):
+    # Rodrigues: R x = x + (sin θ/θ) ω×x + ((1 − cos θ)/θ²) ω×(ω×x)
+    wx = cross3(w, x)
+    return add3(x, comb3(sinc, wx, b, cross3(w, wx)))
+
+
+@_helper
+def se3_translation(w, u, b):
+    # r = J u, J = I + ((1 − cos θ)/θ²) W + ((θ − sin θ)/θ³) W²
+    wu = cross3(w, u)
+    return add3(u, comb3(b, wu, _coef(_C, dot3(w, w)), cross3(w, wu)))
+
+
+@_helper
+def se3_dual_act_row(w, u, pi, p):
+    # Λ(exp(ω, u), (π, p)) = (Rπ + r × Rp, Rp), R = exp(ω̂), r = J u   (MATH §8)
+    sinc, b = rotation_coefficients(w)
+    Rp = rotate(sinc, b, w, p)
+    return add3(rotate(sinc, b, w, pi), cross3(se3_translation(w, u, b), Rp)), Rp
+
+
+@_helper
+def se3_dual_generator_row(w, u, pi, p):
+    # λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p)
+    return add3(cross3(w, pi), cross3(u, p)), cross3(w, p)
+
+
+# --- Batched kernels over rows -------------------------------------------------------------
 
 @_jit
 def norm3(v):
@@ -275,58 +418,34 @@ def norm3(v):
 
 
 @_jit
-def scale_columns(y, s):
-    """``y[i, j] s[j]`` for an (n, d) array ``y`` and a (d,) array ``s`` (numpy broadcasts
-    this product over a last axis of length 6 several times slower)."""
-    out = np.empty_like(y)
-    for i in range(y.shape[0]):
-        for j in range(y.shape[1]):
-            out[i, j] = y[i, j] * s[j]
-    return out
-
-
-@_jit
 def cross(a, b):
     out = np.empty_like(a)
     for i in range(a.shape[0]):
-        _put(out, i, 0, _cross(_get(a, i, 0), _get(b, i, 0)))
+        _put(out, i, 0, cross3(_get(a, i, 0), _get(b, i, 0)))
     return out
 
 
 @_jit
 def se3_bracket(v1, v2):
-    # [(ω1, u1), (ω2, u2)] = (ω1×ω2, ω1×u2 − ω2×u1)
     out = np.empty_like(v1)
     for i in range(v1.shape[0]):
-        w, u = _bracket(_get(v1, i, 0), _get(v1, i, 3), _get(v2, i, 0), _get(v2, i, 3))
+        w, u = bracket(_get(v1, i, 0), _get(v1, i, 3), _get(v2, i, 0), _get(v2, i, 3))
         _put(out, i, 0, w)
         _put(out, i, 3, u)
     return out
 
 
-@_inline
-def _bracket(w1, u1, w2, u2):
-    # se(3): [(ω1, u1), (ω2, u2)] = (ω1×ω2, ω1×u2 − ω2×u1); so(3) is the subalgebra u = 0
-    return _cross(w1, w2), _comb(1.0, _cross(w1, u2), -1.0, _cross(w2, u1))
-
-
-@_inline
+@_helper
 def _get_pair(arr, i):
     """Row i of an (n, 6) se(3) array as (ω, u), or of an (n, 3) so(3) array as (ω, 0)."""
-    return _get(arr, i, 0), (_get(arr, i, 3) if arr.shape[1] == 6 else (0.0, 0.0, 0.0))
+    return _get(arr, i, 0), (_get(arr, i, 3) if arr.shape[1] == 6 else ZERO3)
 
 
-@_inline
+@_helper
 def _put_pair(arr, i, w, u):
     _put(arr, i, 0, w)
     if arr.shape[1] == 6:
         _put(arr, i, 3, u)
-
-
-@_inline
-def _outside(w):
-    # the dexp⁻¹ series converges for |ω| < π (the spectrum of ad_v depends on ω only)
-    return math.sqrt(_dot(w, w)) >= math.pi
 
 
 @_jit
@@ -340,99 +459,81 @@ def ad_series(coeffs, v, H):
     outside = False
     for i in range(H.shape[0]):
         w, u = _get_pair(v, i)
-        outside |= _outside(w)
-        tw, tu = _get_pair(H, i)  # T_k = ad_v^k h
-        sw, su = _scale(coeffs[0], tw), _scale(coeffs[0], tu)
-        for k in range(1, coeffs.shape[0]):
-            tw, tu = _bracket(w, u, tw, tu)
-            sw, su = _comb(1.0, sw, coeffs[k], tw), _comb(1.0, su, coeffs[k], tu)
+        outside |= outside_radius(w)
+        hw, hu = _get_pair(H, i)
+        sw, su = series(coeffs, w, u, hw, hu)
         _put_pair(out, i, sw, su)
     return out, outside
 
 
 @_jit
 def ad_series_derivative(coeffs, v, dv, H):
-    """d/ds Σ_k coeffs[k] ad_{v + s dv}^k(h) at s = 0 per row, as :func:`ad_series`.
-
-    D(ad_v^k h)[dv] = S_k with S_k = [dv, T_{k-1}] + [v, S_{k-1}], T_k = ad_v^k h, S_0 = 0.
-    Returns the (n, d) derivatives and the |ω| ≥ π flag.
-    """
+    """d/ds Σ_k coeffs[k] ad_{v + s dv}^k(h) at s = 0 per row, and the flag of :func:`ad_series`."""
     out = np.empty_like(H)
     outside = False
     for i in range(H.shape[0]):
         w, u = _get_pair(v, i)
         a, b = _get_pair(dv, i)
-        outside |= _outside(w)
-        tw, tu = _get_pair(H, i)
-        sw, su = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)  # S_k
-        ow, ou = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-        for k in range(1, coeffs.shape[0]):
-            dw, du = _bracket(a, b, tw, tu)
-            vw, vu = _bracket(w, u, sw, su)
-            sw, su = _add(dw, vw), _add(du, vu)
-            tw, tu = _bracket(w, u, tw, tu)
-            ow, ou = _comb(1.0, ow, coeffs[k], sw), _comb(1.0, ou, coeffs[k], su)
+        outside |= outside_radius(w)
+        hw, hu = _get_pair(H, i)
+        ow, ou = series_derivative(coeffs, w, u, a, b, hw, hu)
         _put_pair(out, i, ow, ou)
     return out, outside
 
 
 @_jit
 def so3_psi(kind, w, h):
+    """ψ(ω)h per row, and whether it is singular anywhere (see :func:`singular`)."""
     out = np.empty_like(h)
+    bad = False
     for i in range(h.shape[0]):
-        wi = _get(w, i, 0)
-        co = _coefficients(kind, _dot(wi, wi), 0)
-        _put(out, i, 0, _psi(co, wi, _get(h, i, 0)))
-    return out
+        value, flag = so3_psi_row(kind, _get(w, i, 0), _get(h, i, 0))
+        _put(out, i, 0, value)
+        bad |= flag
+    return out, bad
 
 
 @_jit
 def so3_psi_d1(kind, w, a, h):
     out = np.empty_like(h)
+    bad = False
     for i in range(h.shape[0]):
-        wi = _get(w, i, 0)
-        co = _coefficients(kind, _dot(wi, wi), 1)
-        _put(out, i, 0, _psi_d1(co, wi, _get(a, i, 0), _get(h, i, 0)))
-    return out
+        value, flag = so3_psi_d1_row(kind, _get(w, i, 0), _get(a, i, 0), _get(h, i, 0))
+        _put(out, i, 0, value)
+        bad |= flag
+    return out, bad
 
 
 @_jit
 def se3_psi(kind, v, H):
-    # Ψ(v)(h, k) = (ψ(ω)h, Dψ(ω)[u]h + ψ(ω)k)
     out = np.empty_like(H)
+    bad = False
     for i in range(H.shape[0]):
-        w, u, h, k = _get(v, i, 0), _get(v, i, 3), _get(H, i, 0), _get(H, i, 3)
-        co = _coefficients(kind, _dot(w, w), 1)
-        _put(out, i, 0, _psi(co, w, h))
-        _put(out, i, 3, _add(_psi_d1(co, w, u, h), _psi(co, w, k)))
-    return out
+        first, second, flag = se3_psi_row(kind, _get(v, i, 0), _get(v, i, 3), _get(H, i, 0), _get(H, i, 3))
+        _put(out, i, 0, first)
+        _put(out, i, 3, second)
+        bad |= flag
+    return out, bad
 
 
 @_jit
 def se3_psi_d1(kind, v, dv, H):
-    # DΨ(v)[(a, b)](h, k) = (Dψ[a]h, D²ψ[u, a]h + Dψ[b]h + Dψ[a]k)
     out = np.empty_like(H)
+    bad = False
     for i in range(H.shape[0]):
-        w, u, h, k = _get(v, i, 0), _get(v, i, 3), _get(H, i, 0), _get(H, i, 3)
-        a, b = _get(dv, i, 0), _get(dv, i, 3)
-        co = _coefficients(kind, _dot(w, w), 2)
-        _put(out, i, 0, _psi_d1(co, w, a, h))
-        _put(out, i, 3, _add(_psi_d2(co, w, u, a, h), _add(_psi_d1(co, w, b, h), _psi_d1(co, w, a, k))))
-    return out
+        first, second, flag = se3_psi_d1_row(kind, _get(v, i, 0), _get(v, i, 3), _get(dv, i, 0),
+                                             _get(dv, i, 3), _get(H, i, 0), _get(H, i, 3))
+        _put(out, i, 0, first)
+        _put(out, i, 3, second)
+        bad |= flag
+    return out, bad
 
 
-@_inline
-def _rotate(sinc, b, w, x):
-    # Rodrigues: R x = x + (sin θ/θ) ω×x + ((1 − cos θ)/θ²) ω×(ω×x)
-    wx = _cross(w, x)
-    return _add(x, _comb(sinc, wx, b, _cross(w, wx)))
-
-
-@_inline
+@_helper
 def _put_rotation(out, i, sinc, b, w):
     for j in range(3):
         e = (1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0)
-        col = _rotate(sinc, b, w, e)
+        col = rotate(sinc, b, w, e)
         out[i, 0, j], out[i, 1, j], out[i, 2, j] = col[0], col[1], col[2]
 
 
@@ -441,48 +542,19 @@ def so3_exp(w):
     out = np.empty((w.shape[0], 3, 3))
     for i in range(w.shape[0]):
         wi = _get(w, i, 0)
-        x = _dot(wi, wi)
-        _put_rotation(out, i, _coef(_SINC, x), _coef(_B, x), wi)
+        sinc, b = rotation_coefficients(wi)
+        _put_rotation(out, i, sinc, b, wi)
     return out
 
 
 @_jit
 def se3_exp(v):
-    # exp(ω, u) = [[R, J u], [0, 1]], J = I + b W + c W²
+    # exp(ω, u) = [[R, J u], [0, 1]]
     out = np.zeros((v.shape[0], 4, 4))
     for i in range(v.shape[0]):
         w, u = _get(v, i, 0), _get(v, i, 3)
-        x = _dot(w, w)
-        b = _coef(_B, x)
-        _put_rotation(out, i, _coef(_SINC, x), b, w)
-        wu = _cross(w, u)
-        Ju = _add(u, _comb(b, wu, _coef(_C, x), _cross(w, wu)))
+        sinc, b = rotation_coefficients(w)
+        _put_rotation(out, i, sinc, b, w)
+        Ju = se3_translation(w, u, b)
         out[i, 0, 3], out[i, 1, 3], out[i, 2, 3], out[i, 3, 3] = Ju[0], Ju[1], Ju[2], 1.0
-    return out
-
-
-@_jit
-def se3_dual_act(omega, y):
-    # Λ(exp(ω, u), (π, p)) = (Rπ + r × Rp, Rp), R = exp(ω̂), r = J u
-    out = np.empty_like(y)
-    for i in range(y.shape[0]):
-        w, u = _get(omega, i, 0), _get(omega, i, 3)
-        x = _dot(w, w)
-        sinc, b = _coef(_SINC, x), _coef(_B, x)
-        wu = _cross(w, u)
-        r = _add(u, _comb(b, wu, _coef(_C, x), _cross(w, wu)))
-        Rp = _rotate(sinc, b, w, _get(y, i, 3))
-        _put(out, i, 0, _add(_rotate(sinc, b, w, _get(y, i, 0)), _cross(r, Rp)))
-        _put(out, i, 3, Rp)
-    return out
-
-
-@_jit
-def se3_dual_generator(v, y):
-    # λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p)
-    out = np.empty_like(y)
-    for i in range(y.shape[0]):
-        w, u, pi, p = _get(v, i, 0), _get(v, i, 3), _get(y, i, 0), _get(y, i, 3)
-        _put(out, i, 0, _add(_cross(w, pi), _cross(u, p)))
-        _put(out, i, 3, _cross(w, p))
     return out

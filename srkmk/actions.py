@@ -9,6 +9,10 @@ An :class:`Action` of a group G with algebra g on a manifold M holds
 
 batched with paths first: Ω, v are ``(paths, d)`` and y, dy are ``(paths, *state_shape)``.
 Users can build their own :class:`Action` from the same fields.
+
+The built-in actions on so(3), se(3) and Rⁿ also name a compiled implementation
+(``kernel``), which the integrator uses for whole blocks of steps when the SDE's maps are
+given in a compiled form (:mod:`srkmk.maps`).
 """
 from __future__ import annotations
 
@@ -17,12 +21,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernels
-from ._kernels import rows
-from .lie import LieAlgebra, abelian, se3, so
+from .lie import LieAlgebra, abelian, cross, se3, so, so3
+
+#: The compiled action implementations: the algebra and the state shapes each one takes.
+KERNELS = {
+    "translation": "R^n acting on (n,) by translation",
+    "so3_left": "so(3) acting on (3,) or (3, k) by rotation",
+    "se3_dual": "se(3) acting on (6,) = se(3)*",
+}
 
 
-@dataclass(frozen=True)
+def _kernel_fits(kernel: str, algebra: LieAlgebra, shape: tuple[int, ...]) -> bool:
+    if kernel == "translation":
+        return algebra.name.startswith("R^") and shape == (algebra.dim,)
+    if kernel == "so3_left":
+        return algebra is so3 and shape[0] == 3 and len(shape) <= 2
+    return kernel == "se3_dual" and algebra is se3 and shape == (6,)
+
+
+@dataclass(frozen=True, eq=False)
 class Action:
     """A left Lie algebra action λ(Ω, y) = Λ(exp Ω, y) on a manifold.
 
@@ -36,6 +53,8 @@ class Action:
     generator : callable ``(v (paths, d), y) -> (paths, *state_shape)``
     generator_jvp : callable ``(v, y, dy) -> (paths, *state_shape)``, optional
         D_y[λ_*(v)(y)][dy]; when None, :func:`srkmk.directional_derivative` is used.
+    kernel : str, optional
+        Name of the compiled implementation of this action (a key of :data:`KERNELS`).
     """
 
     name: str
@@ -44,17 +63,47 @@ class Action:
     act: Callable
     generator: Callable
     generator_jvp: Callable | None = None
+    kernel: str | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.algebra, LieAlgebra):
+            raise TypeError(
+                f"`algebra` must be an srkmk LieAlgebra (e.g. srkmk.so3), got {type(self.algebra).__name__}."
+            )
+        shape = self.state_shape
+        if not isinstance(shape, tuple) or not shape or not all(isinstance(n, int) and n > 0 for n in shape):
+            raise ValueError(f"`state_shape` must be a non-empty tuple of positive ints, got {shape!r}.")
+        for name in ("act", "generator"):
+            if not callable(getattr(self, name)):
+                raise TypeError(f"`{name}` must be callable, got {getattr(self, name)!r}.")
+        if self.kernel is not None and not (self.kernel in KERNELS
+                                            and _kernel_fits(self.kernel, self.algebra, shape)):
+            raise ValueError(
+                f"`kernel` must name a compiled action that fits {self.algebra.name} on states of shape "
+                f"{shape}, one of {KERNELS}, or be None; got {self.kernel!r}."
+            )
+
+
+def _algebra_argument(name: str, algebra) -> LieAlgebra:
+    if not isinstance(algebra, LieAlgebra):
+        raise TypeError(
+            f"`{name}` must be an srkmk LieAlgebra such as srkmk.so3 or srkmk.so(4), "
+            f"got {algebra!r} of type {type(algebra).__name__}."
+        )
+    return algebra
 
 
 def translation(n: int) -> Action:
     """Rⁿ acted on by translation: λ(v, y) = y + v, λ_*(v)(y) = v (Sec. 2.4, example 1)."""
+    algebra = abelian(n)
     return Action(
-        name=f"translation on R^{n}",
-        algebra=abelian(n),
-        state_shape=(n,),
+        name=f"translation on R^{algebra.dim}",
+        algebra=algebra,
+        state_shape=(algebra.dim,),
         act=lambda omega, y: y + omega,
         generator=lambda v, y: np.broadcast_to(v, y.shape).copy(),
         generator_jvp=lambda v, y, dy: np.zeros_like(dy),
+        kernel="translation",
     )
 
 
@@ -64,14 +113,35 @@ def left_multiplication(algebra: LieAlgebra, columns: int | None = None) -> Acti
     With k = n (the default) and Y in the group this is the group acting on itself
     (Sec. 2.4, example 2); orthogonality and det are invariant for SO(n).
     """
+    algebra = _algebra_argument("algebra", algebra)
     n = algebra.matrix_size
+    k = n if columns is None else columns
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+        raise ValueError(f"`columns` must be a positive integer or None, got {columns!r}.")
     return Action(
         name=f"left multiplication by exp({algebra.name})",
         algebra=algebra,
-        state_shape=(n, n if columns is None else columns),
+        state_shape=(n, int(k)),
         act=lambda omega, y: algebra.exp(omega) @ y,
         generator=lambda v, y: algebra.hat(v) @ y,
         generator_jvp=lambda v, y, dy: algebra.hat(v) @ dy,
+        kernel="so3_left" if algebra is so3 else None,
+    )
+
+
+def rotation() -> Action:
+    """SO(3) acting on R³ by rotation: λ(v, x) = exp(v̂) x, λ_*(v)(x) = v × x.
+
+    Every sphere |x| = r is invariant, so this is the action for SDEs on S².
+    """
+    return Action(
+        name="rotation of R^3",
+        algebra=so3,
+        state_shape=(3,),
+        act=lambda omega, x: np.einsum("...ij,...j->...i", so3.exp(omega), x),
+        generator=lambda v, x: cross(v, x),
+        generator_jvp=lambda v, x, dx: cross(v, dx),
+        kernel="so3_left",
     )
 
 
@@ -91,23 +161,29 @@ def isospectral(n: int) -> Action:
         return V @ y - y @ V
 
     return Action(
-        name=f"isospectral conjugation on Sym({n})",
+        name=f"isospectral conjugation on Sym({algebra.matrix_size})",
         algebra=algebra,
-        state_shape=(n, n),
+        state_shape=(algebra.matrix_size, algebra.matrix_size),
         act=act,
         generator=commutator,
         generator_jvp=lambda v, y, dy: commutator(v, dy),
     )
 
 
-def _se3_dual_generator(v, y):
-    # λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p)   (MATH §8)
-    return rows(_kernels.se3_dual_generator, v, y)
-
-
 def _se3_dual_act(omega, y):
     # Λ((R, r), (π, p)) = (Rπ + r × (Rp), Rp), with (R, r) = exp(Ω) in SE(3)   (MATH §8)
-    return rows(_kernels.se3_dual_act, omega, y)
+    E = se3.exp(omega)
+    R, r = E[..., :3, :3], E[..., :3, 3]
+    Rpi = np.einsum("...ij,...j->...i", R, y[..., :3])
+    Rp = np.einsum("...ij,...j->...i", R, y[..., 3:])
+    return np.concatenate([Rpi + cross(r, Rp), Rp], axis=-1)
+
+
+def _se3_dual_generator(v, y):
+    # λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p)   (MATH §8)
+    w, u = np.ascontiguousarray(v[..., :3]), np.ascontiguousarray(v[..., 3:])
+    pi, p = np.ascontiguousarray(y[..., :3]), np.ascontiguousarray(y[..., 3:])
+    return np.concatenate([cross(w, pi) + cross(u, p), cross(w, p)], axis=-1)
 
 
 def se3_dual() -> Action:
@@ -123,4 +199,5 @@ def se3_dual() -> Action:
         act=_se3_dual_act,
         generator=_se3_dual_generator,
         generator_jvp=lambda v, y, dy: _se3_dual_generator(v, dy),
+        kernel="se3_dual",
     )

@@ -1,24 +1,31 @@
-"""Brownian increments shared across step sizes.
+"""Brownian increments shared across step sizes, with Lévy areas for m > 1 noises.
 
-Each path p has its own random stream, ``SeedSequence(entropy, spawn_key=(..., p))``,
-so a path's increments do not depend on how paths are split into chunks or how time
-is split into blocks. On every fine step of length h we draw two standard normals
-per noise, z and ζ, and set (Kloeden & Platen 1992, Sec. 10.4)
+Each path p has its own random streams, so a path's increments depend neither on how
+paths are split into chunks nor on how time is split into blocks:
 
-    ΔW = √h z,    I_(1,0) = ∫ (W_s − W_{t_n}) ds = (h/2) (ΔW + √h ζ / √3),
+* ``SeedSequence(entropy, spawn_key=(..., p))`` gives, on every fine step of length h, two
+  standard normals per noise, z and ζ, and (Kloeden & Platen 1992, Sec. 10.4)
 
-so Var ΔW = h, Var I_(1,0) = h³/3, Cov(ΔW, I_(1,0)) = h²/2. Coarser grids are
-obtained exactly by Chen's relation (:func:`coarsen`).
+      ΔW = √h z,    I_(k,0) = ∫ (W_k(s) − W_k(t_n)) ds = (h/2) (ΔW_k + √h ζ_k / √3);
 
-Shapes are time first: increments of a block are ``(steps, paths, m)``.
+* for m > 1, ``spawn_key=(..., p, 1)`` gives the normals of the Lévy areas A_kl
+  (:mod:`srkmk.levy`). The area method and its number of terms therefore never change ΔW.
+
+Coarser grids are built from the fine one exactly by Chen's relation
+(:meth:`Increments.coarsen`), so every grid sees the same path and the same areas.
+
+Shapes are paths first: ΔW and I_(k,0) of a block are ``(paths, steps, m)``, the areas
+``(paths, steps, m, m)``.
 """
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import _validation as check
+from . import levy
 
 
 def _seed_sequence(seed) -> np.random.SeedSequence:
@@ -31,6 +38,71 @@ def _seed_sequence(seed) -> np.random.SeedSequence:
     raise ValueError(
         f"`seed` must be a non-negative int, a numpy SeedSequence or Generator, or None, got {seed!r}."
     )
+
+
+def _group_sums(x: np.ndarray, factor: int) -> np.ndarray:
+    """Sums of ``factor`` consecutive entries along axis 1, added left to right."""
+    shape = (x.shape[0], x.shape[1] // factor, factor) + x.shape[2:]
+    return np.add.accumulate(x.reshape(shape), axis=2)[:, :, -1]
+
+
+@dataclass(frozen=True)
+class Increments:
+    """The Brownian increments of one block of steps for a chunk of paths.
+
+    Attributes
+    ----------
+    h : float
+        The step.
+    dW : ndarray, shape (paths, steps, m)
+    I10 : ndarray, shape (paths, steps, m), or None
+        I_(k,0) = ∫ (W_k(s) − W_k(t_n)) ds, when requested.
+    area : ndarray, shape (paths, steps, m, m), or None
+        Lévy areas A_kl; None means A = 0 (m = 1, or the commutative approximation).
+    """
+
+    h: float
+    dW: np.ndarray
+    I10: np.ndarray | None = None
+    area: np.ndarray | None = None
+
+    @property
+    def steps(self) -> int:
+        return self.dW.shape[1]
+
+    def iterated(self) -> np.ndarray:
+        """I_(k,l) = ½ (ΔW_k ΔW_l − h δ_kl) + A_kl, shape (paths, steps, m, m)."""
+        return levy.iterated_integrals(self.dW, self.area, self.h)
+
+    def coarsen(self, factor: int) -> Increments:
+        """The increments on a grid ``factor`` times coarser, exactly (Chen's relation).
+
+        Over r = ``factor`` fine steps j = 0..r−1 of a coarse step, with S_j = Σ_{i<j} ΔW_i,
+
+            ΔW   = Σ_j ΔW_j,
+            I_(k,0) = Σ_j I_(k,0),j + h Σ_j (r − 1 − j) ΔW_k,j,
+            A_kl = Σ_j A_kl,j + ½ Σ_j (S_j,k ΔW_j,l − S_j,l ΔW_j,k),
+
+        the last from I_(k,l)[s,u] = I_(k,l)[s,t] + I_(k,l)[t,u] + ΔW_k[s,t] ΔW_l[t,u].
+        """
+        factor = check.positive_int("factor", factor)
+        if factor == 1:
+            return self
+        if self.steps % factor:
+            raise ValueError(f"`factor` must divide the {self.steps} steps of the block, got {factor}.")
+        dW = _group_sums(self.dW, factor)
+        I10 = area = None
+        if self.I10 is not None:
+            lag = self.h * np.arange(factor - 1, -1, -1, dtype=float)
+            lagged = self.dW * np.tile(lag, self.steps // factor)[None, :, None]
+            I10 = _group_sums(self.I10, factor) + _group_sums(lagged, factor)
+        if self.area is not None:
+            fine = self.dW.reshape((self.dW.shape[0], -1, factor) + self.dW.shape[2:])
+            before = np.add.accumulate(fine, axis=2) - fine  # S_j
+            cross = before[..., :, None] * fine[..., None, :]
+            chen = (cross - np.swapaxes(cross, -1, -2)).reshape(self.area.shape)
+            area = _group_sums(self.area + 0.5 * chen, factor)
+        return Increments(self.h * factor, dW, I10, area)
 
 
 class BrownianPaths:
@@ -48,90 +120,118 @@ class BrownianPaths:
         Number of fine steps; the fine step is ``h = T / n_steps``.
     seed : int, SeedSequence, Generator or None
         Source of randomness. The same seed gives the same paths.
+    levy_area : {"mr", "commutative", "resampled"}
+        How the Lévy areas are obtained for m > 1 (ignored for m = 1, where A = 0):
+        ``"mr"`` (default) simulates them on the fine grid (Mrongowius–Rößler) and
+        aggregates them exactly; ``"commutative"`` sets A = 0; ``"resampled"`` draws fresh
+        areas on every grid, which breaks Chen's relation between grids. The last two
+        are negative controls for non-commutative noise.
+    n_terms : int, optional
+        Fourier terms of the area simulation; default :func:`srkmk.levy.mr_terms` of
+        (m, h), which keeps the root-mean-square area error below h^{3/2}.
     """
 
-    def __init__(self, n_paths: int, n_noise: int, T: float, n_steps: int, seed=0):
+    def __init__(self, n_paths: int, n_noise: int, T: float, n_steps: int, seed=0, *,
+                 levy_area: str = "mr", n_terms: int | None = None):
         self.n_paths = check.positive_int("n_paths", n_paths)
         self.n_noise = check.positive_int("n_noise", n_noise)
         self.T = check.positive_float("T", T)
         self.n_steps = check.positive_int("n_steps", n_steps)
         self.h = self.T / self.n_steps
         self._root = _seed_sequence(seed)
+        levy.levy_area_method(levy_area)
+        if self.n_noise == 1:
+            self.levy_area, self.n_terms = None, None
+        else:
+            self.levy_area = levy_area
+            self.n_terms = None if levy_area == "commutative" else levy.n_terms(n_terms, self.n_noise, self.h)
 
-    def _stream(self, path: int) -> np.random.Generator:
+    def describe(self) -> dict:
+        """The path's parameters, for the record of a study."""
+        return {"n_paths": self.n_paths, "n_noise": self.n_noise, "T": self.T, "n_steps": self.n_steps,
+                "levy_area": self.levy_area, "n_terms": self.n_terms}
+
+    def _stream(self, *key: int) -> np.random.Generator:
         root = self._root
         return np.random.Generator(
-            np.random.PCG64(np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + (path,)))
+            np.random.PCG64(np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + key))
         )
 
-    def blocks(self, paths: range, block_steps: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-        """Yield the fine increments of ``paths`` block by block in time.
+    def _check_paths(self, paths) -> range:
+        if not isinstance(paths, range) or paths.step != 1 or paths.start < 0 or paths.stop > self.n_paths \
+                or len(paths) == 0:
+            raise ValueError(
+                f"`paths` must be a non-empty contiguous range inside range({self.n_paths}), got {paths!r}."
+            )
+        return paths
+
+    def blocks(self, paths: range, block_steps: int, factors: Sequence[int] = (1,), *,
+               I10: bool = False, areas: bool = True) -> Iterator[dict[int, Increments]]:
+        """Yield the increments of ``paths`` block by block in time, on several grids.
 
         Parameters
         ----------
         paths : range
-            The path indices of this chunk (a sub-range of ``range(n_paths)``).
+            The path indices of this chunk (a contiguous sub-range of ``range(n_paths)``).
         block_steps : int
-            Fine steps per block; must divide ``n_steps``.
+            Fine steps per block; must divide ``n_steps`` and be a multiple of every factor.
+        factors : sequence of int
+            Coarsening ratios of the grids wanted (1 is the fine grid).
+        I10 : bool
+            Also form I_(k,0).
+        areas : bool
+            Form the Lévy areas (m > 1 with ``levy_area`` other than "commutative").
 
         Yields
         ------
-        dW, I10 : ndarray, shape (block_steps, len(paths), m)
+        dict of factor -> Increments
         """
+        paths = self._check_paths(paths)
         block_steps = check.positive_int("block_steps", block_steps)
-        if self.n_steps % block_steps:
+        if self.n_steps % block_steps or any(block_steps % check.positive_int("factor", f) for f in factors):
             raise ValueError(
-                f"`block_steps` must divide n_steps={self.n_steps}, got {block_steps}; use a power of two."
+                f"`block_steps` must divide n_steps={self.n_steps} and be a multiple of every factor "
+                f"{sorted(factors)}, got {block_steps}; use powers of two."
             )
-        if not isinstance(paths, range) or paths.step != 1 or paths.start < 0 or paths.stop > self.n_paths:
-            raise ValueError(f"`paths` must be a contiguous range inside range({self.n_paths}), got {paths!r}.")
+        m, h = self.n_noise, self.h
+        areas = areas and self.levy_area in ("mr", "resampled")
         streams = [self._stream(p) for p in paths]
-        sqrt_h = np.sqrt(self.h)
-        z = np.empty((block_steps, len(paths), 2, self.n_noise))
+        area_streams = [self._stream(p, 1) for p in paths] if areas else []
+        resampled = {f: [self._stream(p, 1, f) for p in paths]
+                     for f in factors if f > 1 and areas and self.levy_area == "resampled"}
+        sqrt_h = np.sqrt(h)
+        z = np.empty((len(paths), block_steps, 2, m))
         for _ in range(self.n_steps // block_steps):
             # Sampling is the one place that loops over paths: one call per path and block.
             for k, stream in enumerate(streams):
-                z[:, k] = stream.standard_normal((block_steps, 2, self.n_noise))
+                z[k] = stream.standard_normal((block_steps, 2, m))
             dW = sqrt_h * z[:, :, 0]
-            yield dW, 0.5 * self.h * (dW + sqrt_h * z[:, :, 1] / np.sqrt(3.0))
+            fine = Increments(
+                h, dW,
+                I10=0.5 * h * (dW + sqrt_h * z[:, :, 1] / np.sqrt(3.0)) if I10 else None,
+                area=self._areas(dW, h, self.n_terms, area_streams) if areas else None,
+            )
+            grids = {f: fine.coarsen(f) for f in factors}
+            for f, rngs in resampled.items():
+                coarse = grids[f]
+                n = levy.mr_terms(m, coarse.h) if self.n_terms is None else self.n_terms
+                grids[f] = Increments(coarse.h, coarse.dW, coarse.I10, self._areas(coarse.dW, coarse.h, n, rngs))
+            yield grids
 
-    def increments(self, paths: range | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """All fine increments of ``paths`` at once, shape ``(n_steps, len(paths), m)`` each.
+    def _areas(self, dW: np.ndarray, h: float, n: int, streams) -> np.ndarray:
+        """Mrongowius–Rößler areas of ΔW (paths, steps, m) from one stream per path."""
+        steps, m = dW.shape[1], self.n_noise
+        out = np.empty(dW.shape + (m,))
+        count = levy.mr_normals(m, n)
+        for k, stream in enumerate(streams):
+            out[k] = levy.mr_areas(dW[k] / np.sqrt(h), stream.standard_normal((steps, count)), n, h)
+        return out
 
-        Convenient for small problems; large studies should iterate :meth:`blocks`.
+    def increments(self, paths: range | None = None, factor: int = 1) -> Increments:
+        """All increments of ``paths`` at once, on the grid ``factor`` times coarser than the fine one.
+
+        Convenient for small problems and checks; large runs should iterate :meth:`blocks`.
         """
         paths = range(self.n_paths) if paths is None else paths
-        ((dW, I10),) = self.blocks(paths, self.n_steps)
-        return dW, I10
-
-
-def coarsen(dW: np.ndarray, I10: np.ndarray, h: float, factor: int) -> tuple[np.ndarray, np.ndarray]:
-    """Aggregate fine increments to a grid ``factor`` times coarser, exactly.
-
-    Over r = ``factor`` consecutive fine steps of length h (Chen's relation, applied r − 1 times):
-
-        ΔW = Σ_k ΔW_k,    I_(1,0) = Σ_k I_(1,0),k + h Σ_k (r − 1 − k) ΔW_k.
-
-    Parameters
-    ----------
-    dW, I10 : ndarray, shape (n, ...)
-        Fine increments, time first; n must be a multiple of ``factor``.
-    h : float
-        The fine step.
-    factor : int
-        Coarsening ratio r >= 1.
-
-    Returns
-    -------
-    dW, I10 : ndarray, shape (n // factor, ...)
-    """
-    factor = check.positive_int("factor", factor)
-    if factor == 1:
-        return dW, I10
-    n = dW.shape[0]
-    if n % factor:
-        raise ValueError(f"`factor` must divide the number of fine steps {n}, got {factor}.")
-    shape = (n // factor, factor) + dW.shape[1:]
-    fine_dW = dW.reshape(shape)
-    lag = h * np.arange(factor - 1, -1, -1, dtype=float).reshape((1, factor) + (1,) * (dW.ndim - 1))
-    return fine_dW.sum(axis=1), I10.reshape(shape).sum(axis=1) + (lag * fine_dW).sum(axis=1)
+        (grids,) = self.blocks(paths, self.n_steps, (factor,), I10=True)
+        return grids[factor]

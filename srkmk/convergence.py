@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import _validation as check
+from .brownian import BrownianPaths
 from .integrate import Solver, simulate
 from .sde import ManifoldSDE
 
@@ -83,6 +84,8 @@ class ConvergenceStudy:
     T: float
     levels: list
     ref_level: int
+    levy_area: str | None = None
+    n_terms: int | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -103,8 +106,10 @@ def strong_convergence(
     *,
     n_paths: int = 100,
     seed: int = 0,
-    chunk_paths: int = 1000,
+    levy_area: str = "mr",
+    n_terms: int | None = None,
     n_bootstrap: int = 2000,
+    **options,
 ) -> ConvergenceStudy:
     """Strong errors of several solvers at Δ = T 2^-ℓ against a reference on the same paths.
 
@@ -145,7 +150,8 @@ def strong_convergence(
         for level in levels:
             runs.append((solver, 2**level))
             keys.append((label, level))
-    finals = simulate(sde, y0, T, runs, n_paths=n_paths, seed=seed, chunk_paths=chunk_paths)
+    brownian = BrownianPaths(n_paths, sde.n_noise, T, 2**ref_level, seed, levy_area=levy_area, n_terms=n_terms)
+    finals = simulate(sde, y0, runs, brownian, **options)
     ref = finals[0].reshape(n_paths, -1)
     dt = np.array([T * 2.0**-level for level in levels])
     results = {}
@@ -175,4 +181,6 @@ def strong_convergence(
         T=float(T),
         levels=levels,
         ref_level=ref_level,
+        levy_area=brownian.levy_area,
+        n_terms=brownian.n_terms,
     )

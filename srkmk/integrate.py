@@ -1,24 +1,95 @@
-"""The generic SRI step, the SRKMK step (Algorithm 3.1) and the driver.
+"""The SRI step, the SRKMK step (Algorithm 3.1) and the driver.
 
 Shapes: states are ``(paths, *state_shape)``, algebra elements ``(paths, d)``,
 increments ``(paths, m)``; trajectories are ``(steps + 1, paths, *state_shape)``.
-The driver loops over time steps only; every operation is vectorised over paths.
+
+Each run of :func:`simulate` is planned once: the tableau plan, the dexp⁻¹ operator for q
+and, when the SDE's maps and action have compiled forms (:mod:`srkmk.maps`), the fused
+kernel of :mod:`srkmk._fused`, which advances a chunk of paths through a whole block of
+steps in one call. Otherwise the vectorised numpy step below runs, looping in Python over
+time steps only. Both give the same numbers to rounding (``tests/test_fused.py``).
 """
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from math import factorial
 
 import numpy as np
 
+from . import _jit
 from . import _validation as check
-from .brownian import BrownianPaths, coarsen
+from . import levy
+from ._runner import ChunkTask, run_chunks
+from ._series import bernoulli_fraction
+from .brownian import BrownianPaths, Increments
 from .sde import ManifoldSDE
 from .tableaux import SRITableau, get_scheme
 
-#: Default dexp⁻¹ truncation index per scheme, chosen from measurement (MATH §4 and the
-#: truncation chapter): q = 0 keeps orders 0.5 and 1, but order 1.5 needs q = 2.
+#: Default dexp⁻¹ truncation index per scheme, chosen from measurement (the truncation
+#: chapter): q = 0 keeps orders 0.5 and 1, but order 1.5 needs q = 2, not the paper's q = 1.
 DEFAULT_Q = {"EM": 0, "SRI2": 0, "SRIW1": 2}
+
+
+@dataclass(frozen=True)
+class TableauPlan:
+    """What the step needs from an :class:`SRITableau`, derived once per solve.
+
+    Attributes
+    ----------
+    tableau : SRITableau
+    needs_a, needs_b : tuple of bool, length s
+        Whether a(H0_i), b(H1_i) enter the step at all.
+    h0_is_x, h1_is_x : tuple of bool, length s
+        Whether stage H0_i, H1_i equals X, so a(X), b(X) can be reused.
+    h0_entries, h1_entries : tuple, length s
+        Per row i, ``(j, A_ij, B_ij)`` for the nonzero entries of (A0, B0), (A1, B1), as
+        Python floats (indexing numpy arrays costs more per step than the arithmetic).
+    scalar_weights : tuple of (k, ndarray (s, 1, 1))
+        β_1 and the nonzero β_2..β_4 (k = 0..3) of the scalar-noise update.
+    """
+
+    tableau: SRITableau
+    needs_a: tuple
+    needs_b: tuple
+    h0_is_x: tuple
+    h1_is_x: tuple
+    h0_entries: tuple
+    h1_entries: tuple
+    scalar_weights: tuple
+
+    @classmethod
+    def of(cls, scheme) -> TableauPlan:
+        if isinstance(scheme, TableauPlan):
+            return scheme
+        t = get_scheme(scheme)
+        s = t.stages
+        betas = np.stack([t.beta1, t.beta2, t.beta3, t.beta4])
+
+        def entries(A, B, i):
+            return tuple((j, float(A[i, j]), float(B[i, j])) for j in range(i) if A[i, j] or B[i, j])
+
+        def flags(values):
+            return tuple(bool(v) for v in values)
+
+        return cls(
+            tableau=t,
+            needs_a=flags((t.alpha != 0) | t.A0.any(axis=0) | t.A1.any(axis=0)),
+            needs_b=flags(betas.any(axis=0) | t.B0.any(axis=0) | t.B1.any(axis=0)),
+            h0_is_x=flags(~(t.A0.any(axis=1) | t.B0.any(axis=1))),
+            h1_is_x=flags(~(t.A1.any(axis=1) | t.B1.any(axis=1))),
+            h0_entries=tuple(entries(t.A0, t.B0, i) for i in range(s)),
+            h1_entries=tuple(entries(t.A1, t.B1, i) for i in range(s)),
+            scalar_weights=tuple((k, beta[:, None, None]) for k, beta in enumerate(betas) if k == 0 or beta.any()),
+        )
+
+    def kernel_data(self) -> tuple[tuple, np.ndarray]:
+        """The tableau as the fused kernel reads it: (A0, A1, B0, B1, α, β1..β4) and the flags."""
+        t = self.tableau
+        coefficients = tuple(np.array(getattr(t, key)) for key in
+                             ("A0", "A1", "B0", "B1", "alpha", "beta1", "beta2", "beta3", "beta4"))
+        plan = np.array([self.needs_a, self.needs_b, self.h0_is_x, self.h1_is_x], dtype=np.int64)
+        return coefficients, plan
 
 
 def _weighted(b: np.ndarray, w) -> np.ndarray:
@@ -37,74 +108,102 @@ def _accumulate(total: np.ndarray, term: np.ndarray, x: np.ndarray) -> np.ndarra
 
 
 def sri_step(
-    tableau: SRITableau,
+    scheme,
     drift: Callable,
     diffusion: Callable,
     x: np.ndarray,
     h: float,
     dW: np.ndarray,
     I10: np.ndarray | None = None,
+    I: np.ndarray | None = None,
+    *,
     at_x: tuple[np.ndarray, np.ndarray] | None = None,
+    column: Callable | None = None,
 ) -> np.ndarray:
-    """One step of an SRI scheme (Rößler 2010) for dX = a(X) dt + b(X) dW.
+    """One step of an SRI scheme (Rößler 2010) for dX = a(X) dt + Σ_k b^k(X) dW_k.
+
+    The scalar-noise form runs unless the double integrals ``I`` are given; then the
+    general-noise form runs (:mod:`srkmk.tableaux` gives both).
 
     Parameters
     ----------
-    tableau : SRITableau
+    scheme : SRITableau, TableauPlan or name
     drift : callable ``(paths, D) -> (paths, D)``
     diffusion : callable ``(paths, D) -> (paths, D, m)``
     x : ndarray, shape (paths, D)
     h : float
-    dW, I10 : ndarray, shape (paths, m)
-        ΔW and I_(1,0) on this step (I10 only for schemes that use it).
+    dW : ndarray, shape (paths, m)
+    I10 : ndarray, shape (paths, m), optional
+        I_(1,0) on this step, for schemes that use it (scalar noise).
+    I : ndarray, shape (paths, m, m), optional
+        The double Itô integrals I_(l,k) on this step (general form).
     at_x : (a(x), b(x)), optional
         The coefficients at x, if the caller has them cheaply (SRKMK at Ω = 0).
+    column : callable ``(k, (paths, D)) -> (paths, D)``, optional
+        The k-th diffusion column b^{k+1} alone; required by the general form.
 
     Returns
     -------
     ndarray, shape (paths, D)
     """
-    # Stages (i = 1..s, j < i):
-    #   H0_i = X + Σ_j A0_ij a(H0_j) h + Σ_j B0_ij b(H1_j) I_(1,0)/h
-    #   H1_i = X + Σ_j A1_ij a(H0_j) h + Σ_j B1_ij b(H1_j) √h
-    t = tableau
+    plan = TableauPlan.of(scheme)
+    t = plan.tableau
+    general = I is not None
+    if general and column is None:
+        raise ValueError("`column` is required by the general-noise form (when `I` is given).")
+    if t.needs_I10 and not general and I10 is None:
+        raise ValueError(f"`I10` is required by scheme {t.name!r}; pass I_(1,0) increments.")
     sqrt_h = float(np.sqrt(h))
     ax, bx = at_x if at_x is not None else (None, None)
     a_vals: list[np.ndarray | None] = [None] * t.stages
-    b_vals: list[np.ndarray | None] = [None] * t.stages
+    b_vals: list[np.ndarray | None] = [None] * t.stages  # (paths, D, m)
     i10_over_h = I10 / h if I10 is not None else None
-    if "I10" in t.random_variables and I10 is None:
-        raise ValueError(f"`I10` is required by scheme {t.name!r}; pass I_(1,0) increments.")
 
     def stage(entries, noise):
+        # H0_i = X + Σ_j A0_ij a(H0_j) h + Σ_j B0_ij b(H1_j) I_(1,0)/h, and H1_i with (A1, B1, √h)
         value = x
         for j, A, B in entries:
             if A:
                 value = _accumulate(value, (A * h) * a_vals[j], x)
-            if B:
+            if B and noise is not None:
                 value = _accumulate(value, _weighted(b_vals[j], B * noise), x)
         return value
 
     for i in range(t.stages):
-        if t.needs_a[i]:
-            if t.h0_is_x[i]:
+        if plan.needs_a[i]:
+            if plan.h0_is_x[i]:
                 if ax is None:
                     ax = drift(x)
                 a_vals[i] = ax
             else:
-                a_vals[i] = drift(stage(t.h0_entries[i], i10_over_h))
-        if t.needs_b[i]:
-            if t.h1_is_x[i]:
+                a_vals[i] = drift(stage(plan.h0_entries[i], None if general else i10_over_h))
+        if plan.needs_b[i]:
+            if plan.h1_is_x[i]:
                 if bx is None:
                     bx = diffusion(x)
                 b_vals[i] = bx
+            elif general:
+                # H^(k)_i = X + Σ_j A1_ij a(H0_j) h + Σ_j Σ_l B1_ij b^l(H^(l)_j) I_(l,k)/√h
+                base = stage(plan.h1_entries[i], None)
+                noise = sum(B * np.einsum("pdl,plk->pdk", b_vals[j], I)
+                            for j, _, B in plan.h1_entries[i] if B) / sqrt_h
+                b_vals[i] = np.stack([column(k, base + noise[..., k]) for k in range(I.shape[-1])], axis=-1)
             else:
-                b_vals[i] = diffusion(stage(t.h1_entries[i], sqrt_h))  # B1 ≠ 0 only for m = 1
-    # X' = X + Σ α_i a(H0_i) h + Σ (β1_i ΔW + β2_i I_(1,1)/√h + β3_i I_(1,0)/h + β4_i I_(1,1,1)/h) b(H1_i)
-    # with I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6 (scalar noise); the noise
-    # weights of all stages are formed at once, (stages, paths, m).
+                b_vals[i] = diffusion(stage(plan.h1_entries[i], sqrt_h))
+    out = x
+    for i, alpha in enumerate(t.alpha.tolist()):
+        if alpha:
+            out = _accumulate(out, (alpha * h) * a_vals[i], x)
+    if general:
+        # X' += Σ_i Σ_k (β1_i ΔW_k + β2_i √h) b^k(H^(k)_i)
+        for i in range(t.stages):
+            if plan.needs_b[i] and (t.beta1[i] or t.beta2[i]):
+                out = _accumulate(out, _weighted(b_vals[i], t.beta1[i] * dW + t.beta2[i] * sqrt_h), x)
+        return out
+    # X' += Σ_i (β1_i ΔW + β2_i I_(1,1)/√h + β3_i I_(1,0)/h + β4_i I_(1,1,1)/h) b(H1_i),
+    # I_(1,1) = (ΔW² − h)/2, I_(1,1,1) = (ΔW³ − 3hΔW)/6; weights of all stages at once (s, paths, m)
     weights = None
-    for k, beta in t.beta_terms:
+    for k, beta in plan.scalar_weights:
         if k == 0:
             noise = dW
         elif k == 1:
@@ -117,11 +216,8 @@ def sri_step(
             weights = beta * noise
         else:
             weights += beta * noise
-    out = x
-    for i, alpha in enumerate(t.alpha.tolist()):
-        if alpha:
-            out = _accumulate(out, (alpha * h) * a_vals[i], x)
-        if t.has_noise[i]:
+    for i in range(t.stages):
+        if plan.needs_b[i]:
             out = _accumulate(out, _weighted(b_vals[i], weights[i]), x)
     return out
 
@@ -136,7 +232,9 @@ class Solver:
     Attributes
     ----------
     scheme : str or SRITableau
-        ``"EM"``, ``"SRI2"`` (strong order 1) or ``"SRIW1"`` (strong order 1.5).
+        ``"EM"`` (strong order 0.5, any m), ``"SRI2"`` (strong order 1, any m: Rößler's
+        scalar-noise form for m = 1 and his general-noise form with Lévy areas for m > 1) or
+        ``"SRIW1"`` (strong order 1.5, m = 1 only).
     form : {"srkmk", "ambient"}
         ``"srkmk"``: Algorithm 3.1, the SRI step in the Lie algebra followed by the
         action, so the solution stays on M. ``"ambient"``: the SRI step applied directly
@@ -145,9 +243,8 @@ class Solver:
         dexp⁻¹ truncation index for ``"srkmk"``; None is the closed form and
         ``"default"`` is :data:`DEFAULT_Q` for the scheme.
     ito_correction : bool
-        Include ½ Σ Dg_i[g_i] in the Lie-algebra drift (MATH §2). ``False`` is the
-        paper-literal Eq. (5), which converges to a different process; use it only to
-        show that.
+        Include ½ Σ Dg_i[g_i] in the Lie-algebra drift. ``False`` is the paper-literal
+        Eq. (5), which converges to a different process; use it only to show that.
     """
 
     scheme: str | SRITableau = "SRIW1"
@@ -179,90 +276,266 @@ class Solver:
         name = _SHORT_NAMES.get(self.scheme.name, self.scheme.name)
         return ("g" + name) if self.form == "srkmk" else name
 
-    def stepper(self, sde: ManifoldSDE) -> Callable:
-        """The step map ``(y, h, dW, I10) -> y_next`` for ``sde``; y is (paths, *state_shape)."""
-        tableau = self.scheme
-        tableau.check_noise(sde.n_noise)
-        if self.form == "srkmk":
-            q, correction, act = self.truncation, self.ito_correction, sde.action.act
-            dim = sde.action.algebra.dim
 
-            def srkmk_step(y, h, dW, I10):
-                # Algorithm 3.1: one SRI step for Ω from Ω = 0, then y_{n+1} = λ(Ω_1, y_n).
-                lie = sde.lie_algebra_sde(y, q, correction)
-                x = np.zeros((y.shape[0], dim))
-                omega = sri_step(tableau, lie.drift, lie.diffusion, x, h, dW, I10, at_x=lie.at_zero())
-                return act(omega, y)
+def _dexpinv_coefficients(q: int | None) -> np.ndarray:
+    # B_k/k!, k = 0..q, for the series in the fused kernel (unused for the closed form)
+    return np.array([float(bernoulli_fraction(k) / factorial(k)) for k in range((q or 0) + 1)])
 
-            return srkmk_step
 
+_EMPTY3, _EMPTY4 = np.empty((0, 0, 0)), np.empty((0, 0, 0, 0))
+
+
+class Stepper:
+    """One solver's step for one SDE, planned once per solve.
+
+    ``advance(y, increments)`` moves the states ``y`` (paths, *state_shape) through every
+    step of one block of increments; ``uses_I10`` and ``uses_iterated`` say which random
+    variables it reads; ``fused`` whether the compiled kernel runs.
+    """
+
+    def __init__(self, solver: Solver, sde: ManifoldSDE):
+        tableau, m = solver.scheme, sde.n_noise
+        tableau.check_noise(m)
+        self.solver, self.sde = solver, sde
+        self.plan = TableauPlan.of(tableau)
+        self.uses_I10 = m == 1 and tableau.needs_I10
+        self.uses_iterated = m > 1 and tableau.needs_iterated
+        self.lie = sde.lie_algebra_sde(solver.truncation, solver.ito_correction) if solver.form == "srkmk" else None
+        self.fused = self._fused_kernel()
+
+    def _fused_kernel(self):
+        """The compiled block kernel and its constant arguments, or None (numpy path)."""
+        sde, solver = self.sde, self.solver
+        kernel, maps = sde.action.kernel, sde.compiled
+        if not _jit.AVAILABLE or kernel is None or maps is None:
+            return None
+        from . import _fused
+        from .maps import AffineMaps
+
+        q = solver.truncation
+        variant = "ambient" if solver.form == "ambient" else ("closed" if q is None else "series")
+        if isinstance(maps, AffineMaps):
+            entry = _fused.ENTRY_POINTS[kernel, variant]
+        else:
+            ops = _fused.ACTION_OPS[kernel, variant] + (maps.evaluate, maps.jvp)
+            kernel_for_rows = _fused.ROW_KERNELS[variant]
+
+            def entry(params, *args):
+                kernel_for_rows(*ops, params, *args)
+        tableau, plan = self.plan.kernel_data()
+        constants = (maps.params, solver.ito_correction, _dexpinv_coefficients(q), tableau, plan)
+        return entry, constants
+
+    def advance(self, y: np.ndarray, inc: Increments, trajectory: np.ndarray | None = None,
+                where: tuple[range, int] = (range(0), 0)) -> np.ndarray:
+        """Advance ``y`` through the steps of ``inc``; write each new state into ``trajectory``.
+
+        ``where`` = (path indices, index of the block's first step), for error messages.
+        """
+        if self.fused is not None:
+            return self._advance_fused(y, inc, trajectory, where)
+        for n in range(inc.steps):
+            I = None
+            if self.uses_iterated:
+                I = levy.iterated_integrals(inc.dW[:, n], None if inc.area is None else inc.area[:, n], inc.h)
+            y = self.step(y, inc.h, inc.dW[:, n], inc.I10[:, n] if self.uses_I10 else None, I)
+            finite = np.isfinite(y.reshape(y.shape[0], -1)).all(axis=1)
+            if not finite.all():
+                self._raise_nonfinite(np.flatnonzero(~finite), n, inc.h, where)
+            if trajectory is not None:
+                trajectory[n] = y
+        return y
+
+    def step(self, y: np.ndarray, h: float, dW: np.ndarray, I10=None, I=None) -> np.ndarray:
+        """One step of the vectorised numpy path: y (paths, *state_shape) -> next states."""
+        sde, plan = self.sde, self.plan
+        if self.lie is not None:
+            # Algorithm 3.1: one SRI step for Ω from Ω = 0, then y_{n+1} = λ(Ω_1, y_n).
+            lie = self.lie
+            x = np.zeros((y.shape[0], sde.action.algebra.dim))
+            omega = sri_step(plan, lambda om: lie.drift(om, y), lambda om: lie.diffusion(om, y), x, h, dW, I10, I,
+                             at_x=lie.at_zero(y), column=lambda k, om: lie.column(k, om, y))
+            return sde.action.act(omega, y)
         shape, m = sde.state_shape, sde.n_noise
         size = int(np.prod(shape))
 
-        def drift(x):
-            return sde.ambient_drift(x.reshape((-1,) + shape)).reshape(-1, size)
+        def unflat(x):
+            return x.reshape((-1,) + shape)
 
-        def diffusion(x):
-            return sde.ambient_diffusion(x.reshape((-1,) + shape)).reshape(-1, size, m)
+        x = sri_step(plan,
+                     lambda x: sde.ambient_drift(unflat(x)).reshape(-1, size),
+                     lambda x: sde.ambient_diffusion(unflat(x)).reshape(-1, size, m),
+                     y.reshape(-1, size), h, dW, I10, I,
+                     column=lambda k, x: sde.ambient_column(k, unflat(x)).reshape(-1, size))
+        return unflat(x)
 
-        def ambient_step(y, h, dW, I10):
-            return sri_step(tableau, drift, diffusion, y.reshape(-1, size), h, dW, I10).reshape(y.shape)
+    def _advance_fused(self, y, inc, trajectory, where):
+        entry, constants = self.fused
+        P, S = y.shape[0], inc.steps
+        Y = np.ascontiguousarray(y.reshape(P, -1), dtype=float)
+        general = self.sde.n_noise > 1
+        I10 = np.ascontiguousarray(inc.I10) if self.uses_I10 else _EMPTY3
+        area = np.ascontiguousarray(inc.area) if general and inc.area is not None else _EMPTY4
+        traj = np.empty((S, P, Y.shape[1])) if trajectory is not None else _EMPTY3
+        bad, status = np.empty(P, dtype=np.int64), np.empty(P, dtype=np.int64)
+        from ._fused import OUTSIDE, SINGULAR, workspace
 
-        return ambient_step
+        vectors, stages = workspace(self.solver.form == "srkmk", self.sde.action.algebra.dim, Y.shape[1],
+                                    self.sde.n_noise, self.plan.tableau.stages)
+        entry(*constants, inc.h, Y, np.ascontiguousarray(inc.dW), I10, area, general, traj, bad, status,
+              vectors, stages)
 
+        if (bad >= 0).any():
+            first = bad[bad >= 0].min()
+            self._raise_nonfinite(np.flatnonzero(bad == first), int(first), inc.h, where)
+        flags = np.bitwise_or.reduce(status)
+        if flags & SINGULAR:
+            from .lie import _raise_singular
 
-def _block_steps(fine_steps: int, coarsest_factor: int, target: int = 4096) -> int:
-    """Fine steps per block: a multiple of ``coarsest_factor`` that divides ``fine_steps``."""
-    coarse_steps = fine_steps // coarsest_factor
-    best = 1
-    for d in range(1, coarse_steps + 1):
-        if coarse_steps % d == 0 and d * coarsest_factor <= max(target, coarsest_factor):
-            best = d
-    return best * coarsest_factor
+            _raise_singular(self.sde.action.algebra.name)
+        if flags & OUTSIDE:
+            from .lie import _warn_outside_radius
+
+            _warn_outside_radius(self.sde.action.algebra, True)
+        if trajectory is not None:
+            trajectory[...] = traj.reshape(trajectory.shape)
+        return Y.reshape(y.shape)
+
+    def _raise_nonfinite(self, paths_bad, n, h, where):
+        paths, first_step = where
+        index = [paths[p] if len(paths) else int(p) for p in paths_bad[:5]]
+        more = f" and {len(paths_bad) - 5} more" if len(paths_bad) > 5 else ""
+        step = first_step + n + 1
+        raise FloatingPointError(
+            f"the solution of {self.solver.label} became NaN or inf at step {step} (t = {step * h:.6g}) on "
+            f"path(s) {index}{more}: the SDE may blow up, a map may return NaN, or h = {h:.3g} is too large "
+            "for it; try a smaller step."
+        )
 
 
 def _initial_state(y0, state_shape: tuple[int, ...], n_paths: int) -> np.ndarray:
     y0 = check.finite_array("y0", y0)
     if y0.shape == state_shape:
-        return np.broadcast_to(y0, (n_paths,) + state_shape).copy()
+        return np.broadcast_to(y0, (n_paths,) + state_shape)
     if y0.shape == (n_paths,) + state_shape:
-        return y0.copy()
+        return y0
     raise ValueError(
         f"`y0` must have shape {state_shape} or (n_paths, *state_shape) = {(n_paths,) + state_shape}, "
         f"got {y0.shape}."
     )
 
 
+def _check_runs(runs, n_steps: int) -> list[tuple[Solver, int]]:
+    try:
+        runs = list(runs)
+    except TypeError:
+        raise TypeError(f"`runs` must be a sequence of (Solver, n_steps) pairs, got {runs!r}.") from None
+    if not runs:
+        raise ValueError("`runs` must hold at least one (Solver, n_steps) pair, got none.")
+    checked = []
+    for run in runs:
+        if not (isinstance(run, (tuple, list)) and len(run) == 2 and isinstance(run[0], Solver)):
+            raise TypeError(f"`runs` must hold (Solver, n_steps) pairs, got {run!r}.")
+        steps = check.positive_int("n_steps", run[1])
+        if n_steps % steps:
+            raise ValueError(
+                f"every run's `n_steps` must divide the Brownian path's {n_steps} fine steps, got {steps}; "
+                "use powers of two."
+            )
+        checked.append((run[0], steps))
+    return checked
+
+
+def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_paths=None,
+              save_trajectory: bool = False, reduce: Callable | None = None) -> ChunkTask:
+    """Validate a simulation and plan it once: what every chunk of paths then runs.
+
+    Shared by :func:`simulate` and :func:`srkmk.expectation`; see :func:`simulate`.
+    """
+    if not isinstance(sde, ManifoldSDE):
+        raise TypeError(f"`sde` must be a srkmk.ManifoldSDE, got {type(sde).__name__}.")
+    if not isinstance(brownian, BrownianPaths):
+        raise TypeError(
+            f"`brownian` must be a srkmk.BrownianPaths, got {type(brownian).__name__}; e.g. "
+            f"BrownianPaths(n_paths, {sde.n_noise}, T, n_steps, seed)."
+        )
+    if brownian.n_noise != sde.n_noise:
+        raise ValueError(
+            f"`brownian` has {brownian.n_noise} noise(s) but the SDE has m = {sde.n_noise}; "
+            f"build it with n_noise={sde.n_noise}."
+        )
+    runs = _check_runs(runs, brownian.n_steps)
+    if not isinstance(save_trajectory, bool):
+        raise TypeError(f"`save_trajectory` must be True or False, got {save_trajectory!r}.")
+    state = _initial_state(y0, sde.state_shape, brownian.n_paths)
+    sde.check_maps(np.ascontiguousarray(state[: min(4, brownian.n_paths)]))
+    steppers = [Stepper(solver, sde) for solver, _ in runs]
+    factors = [brownian.n_steps // steps for _, steps in runs]
+    m = sde.n_noise
+    chunk_paths = min(1000, brownian.n_paths) if chunk_paths is None else check.positive_int("chunk_paths", chunk_paths)
+    return ChunkTask(
+        steppers=steppers,
+        factors=factors,
+        brownian=brownian,
+        y0=state,
+        block=_block_steps(brownian.n_steps, max(factors), chunk_paths * (3 * m + 2 * m * m)),
+        I10=any(s.uses_I10 for s in steppers),
+        areas=any(s.uses_iterated for s in steppers),
+        chunk_paths=chunk_paths,
+        save_trajectory=save_trajectory,
+        reduce=reduce,
+    )
+
+
+def _block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, budget: int = 2**23) -> int:
+    """Fine steps per block: a multiple of ``coarsest_factor`` that divides ``fine_steps``,
+    at most about ``budget`` doubles of increments per block (but at least one coarse step)."""
+    coarse_steps = fine_steps // coarsest_factor
+    target = max(coarsest_factor, min(4096, budget // max(doubles_per_step, 1)))
+    best = 1
+    for d in range(1, coarse_steps + 1):
+        if coarse_steps % d == 0 and d * coarsest_factor <= target:
+            best = d
+    return best * coarsest_factor
+
+
 def simulate(
     sde: ManifoldSDE,
     y0,
-    T: float,
     runs,
+    brownian: BrownianPaths,
     *,
-    n_paths: int = 1,
-    seed=0,
-    chunk_paths: int = 1000,
+    chunk_paths: int | None = None,
+    workers: int | None = None,
+    executor=None,
+    progress=False,
     save_trajectory: bool = False,
 ) -> list[np.ndarray]:
     """Integrate several ``(solver, n_steps)`` runs on the same Brownian paths.
 
-    The increments are drawn once, on the finest grid (the largest ``n_steps``), block
-    by block in time and chunk by chunk over paths, and aggregated exactly to each
-    run's grid, so memory stays at O(chunk_paths × block) and the results do not
-    depend on ``chunk_paths``.
+    The increments are drawn once, on the path's fine grid, block by block in time and
+    chunk by chunk over paths, and aggregated exactly to each run's grid (Chen's relation,
+    Lévy areas included), so memory stays at O(chunk_paths × m² × block) and the results
+    are bit-identical for any ``chunk_paths``, ``workers`` or ``executor``: every path has
+    its own random stream and is integrated by the same arithmetic.
 
     Parameters
     ----------
     sde : ManifoldSDE
     y0 : array, shape state_shape or (n_paths, *state_shape)
-    T : float
-        Final time.
     runs : sequence of (Solver, int)
-        Each solver with its number of steps; every n_steps must divide the largest.
-    n_paths : int
-    seed : int, SeedSequence, Generator or None
-    chunk_paths : int
-        Paths integrated together (vectorised); bounds memory.
+        Each solver with its number of steps; every n_steps must divide ``brownian.n_steps``.
+    brownian : BrownianPaths
+        The paths (n_paths, T, fine grid, seed, Lévy-area method).
+    chunk_paths : int, optional
+        Paths integrated together (vectorised); bounds memory. Default min(1000, n_paths).
+    workers : int, optional
+        Threads that run chunks in parallel in this process (compiled kernels release the
+        GIL). Default: the number of cores this process may use.
+    executor : concurrent.futures.Executor or dask.distributed.Client, optional
+        Run the chunks there instead (see :mod:`srkmk.ensemble`).
+    progress : bool or file
+        Show a progress bar (tqdm) on stderr, or on the given stream.
     save_trajectory : bool
         Return whole trajectories instead of final states.
 
@@ -272,58 +545,23 @@ def simulate(
         Per run, the final states (n_paths, *state_shape), or with ``save_trajectory``
         the trajectories (n_steps + 1, n_paths, *state_shape).
     """
-    T = check.positive_float("T", T)
-    n_paths = check.positive_int("n_paths", n_paths)
-    chunk_paths = check.positive_int("chunk_paths", chunk_paths)
-    runs = list(runs)
-    if not runs:
-        raise ValueError("`runs` must hold at least one (Solver, n_steps) pair, got none.")
-    for solver, steps in runs:
-        if not isinstance(solver, Solver):
-            raise ValueError(f"`runs` must hold (Solver, n_steps) pairs, got {solver!r}.")
-        check.positive_int("n_steps", steps)
-    fine_steps = max(steps for _, steps in runs)
-    for _, steps in runs:
-        if fine_steps % steps:
-            raise ValueError(
-                f"every run's `n_steps` must divide the finest {fine_steps}, got {steps}; use powers of two."
-            )
-    state = _initial_state(y0, sde.state_shape, n_paths)
-    steppers = [solver.stepper(sde) for solver, _ in runs]
-    factors = [fine_steps // steps for _, steps in runs]
-    block = _block_steps(fine_steps, max(factors))
-    brownian = BrownianPaths(n_paths, sde.n_noise, T, fine_steps, seed)
-    h_fine = brownian.h
-
+    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, save_trajectory=save_trajectory)
+    n_paths = brownian.n_paths
     results = []
-    for steps in (steps for _, steps in runs):
-        shape = ((steps + 1,) if save_trajectory else ()) + state.shape
-        results.append(np.empty(shape))
-    for start in range(0, n_paths, chunk_paths):
-        paths = range(start, min(start + chunk_paths, n_paths))
-        ys = [state[start:paths.stop].copy() for _ in runs]
-        counters = [0] * len(runs)
-        if save_trajectory:
-            for out, y in zip(results, ys):
-                out[0, start:paths.stop] = y
-        for dW_fine, I10_fine in brownian.blocks(paths, block):
-            for r, (step, factor) in enumerate(zip(steppers, factors)):
-                dW, I10 = coarsen(dW_fine, I10_fine, h_fine, factor)
-                h = h_fine * factor
-                y = ys[r]
-                for n in range(dW.shape[0]):
-                    y = step(y, h, dW[n], I10[n])
-                    if save_trajectory:
-                        results[r][counters[r] + n + 1, start:paths.stop] = y
-                counters[r] += dW.shape[0]
-                ys[r] = y
-        if not save_trajectory:
-            for out, y in zip(results, ys):
-                out[start:paths.stop] = y
+    for stepper, factor in zip(task.steppers, task.factors):
+        steps = brownian.n_steps // factor
+        results.append(np.empty(((steps + 1,) if save_trajectory else ()) + (n_paths,) + sde.state_shape))
+    for paths, chunk in run_chunks(task, workers=workers, executor=executor, progress=progress):
+        for out, value in zip(results, chunk):
+            if save_trajectory:
+                out[:, paths.start:paths.stop] = value
+            else:
+                out[paths.start:paths.stop] = value
     return results
 
 
-def solve(sde: ManifoldSDE, y0, T: float, h: float, solver: Solver | None = None, **options) -> np.ndarray:
+def solve(sde: ManifoldSDE, y0, T: float, h: float, solver: Solver | None = None, *, n_paths: int = 1, seed=0,
+          levy_area: str = "mr", n_terms: int | None = None, **options) -> np.ndarray:
     """Solve ``sde`` on [0, T] with step ``h``.
 
     Parameters
@@ -333,9 +571,13 @@ def solve(sde: ManifoldSDE, y0, T: float, h: float, solver: Solver | None = None
     T, h : float
         Final time and step; T must be a whole multiple of h.
     solver : Solver, optional
-        Defaults to ``Solver("SRIW1")``: gSRK1.5 (SRKMK) with the default q.
+        Defaults to ``Solver("SRIW1")`` (gSRK1.5, SRKMK, default q) for one noise and
+        ``Solver("SRI2")`` (gSRK1) for several.
+    n_paths, seed, levy_area, n_terms
+        The Brownian paths, as in :class:`BrownianPaths` (on the grid of step h).
     **options
-        ``n_paths``, ``seed``, ``chunk_paths``, ``save_trajectory`` as in :func:`simulate`.
+        ``chunk_paths``, ``workers``, ``executor``, ``progress``, ``save_trajectory`` as in
+        :func:`simulate`.
 
     Returns
     -------
@@ -343,8 +585,12 @@ def solve(sde: ManifoldSDE, y0, T: float, h: float, solver: Solver | None = None
         Final states (n_paths, *state_shape), or the trajectory
         (T/h + 1, n_paths, *state_shape) with ``save_trajectory=True``.
     """
+    if not isinstance(sde, ManifoldSDE):
+        raise TypeError(f"`sde` must be a srkmk.ManifoldSDE, got {type(sde).__name__}.")
     steps = check.n_steps(T, h)
-    solver = Solver() if solver is None else solver
+    if solver is None:
+        solver = Solver("SRIW1" if sde.n_noise == 1 else "SRI2")
     if not isinstance(solver, Solver):
-        raise ValueError(f"`solver` must be a Solver, got {solver!r}; e.g. Solver('SRIW1').")
-    return simulate(sde, y0, T, [(solver, steps)], **options)[0]
+        raise TypeError(f"`solver` must be a Solver, got {solver!r}; e.g. Solver('SRIW1').")
+    brownian = BrownianPaths(n_paths, sde.n_noise, T, steps, seed, levy_area=levy_area, n_terms=n_terms)
+    return simulate(sde, y0, [(solver, steps)], brownian, **options)[0]

@@ -63,6 +63,8 @@ __all__ = [
     "dexp",
     "dexpinv",
     "dexpinv_derivative",
+    "dexpinv_operator",
+    "DexpinvOperator",
 ]
 
 
@@ -243,13 +245,28 @@ def _series_rows(kernel, coeffs, *arrays):
     return out.reshape(shape), outside
 
 
-def _compiled_forms(psi, psi_d1):
+def _raise_singular(name):
+    raise ValueError(
+        f"the closed-form dexp^{{-1}} of {name} is singular where |omega| = 2 pi k (k >= 1): dexp is "
+        "not invertible there, and some row of `v` is within about 1e-8 of such a point; take "
+        "smaller steps, so that stage values stay well inside |omega| < 2 pi."
+    )
+
+
+def _compiled_forms(name, psi, psi_d1):
     """dexp⁻¹, its derivative and dexp from a ψ-kernel pair of :mod:`srkmk._kernels`,
     and the compiled ad-series (so(3) and se(3) share the se(3) series kernels)."""
+
+    def checked(kernel, *arrays):
+        out, singular = _kernels.rows(kernel, *arrays, kind=_kernels.KIND_DEXPINV)
+        if singular:
+            _raise_singular(name)
+        return out
+
     return dict(
-        dexpinv_closed=lambda v, h: _kernels.rows(psi, v, h, kind=_kernels.KIND_DEXPINV),
-        dexpinv_closed_derivative=lambda v, dv, h: _kernels.rows(psi_d1, v, dv, h, kind=_kernels.KIND_DEXPINV),
-        dexp_closed=lambda v, h: _kernels.rows(psi, v, h, kind=_kernels.KIND_DEXP),
+        dexpinv_closed=lambda v, h: checked(psi, v, h),
+        dexpinv_closed_derivative=lambda v, dv, h: checked(psi_d1, v, dv, h),
+        dexp_closed=lambda v, h: _kernels.rows(psi, v, h, kind=_kernels.KIND_DEXP)[0],
         ad_series=lambda coeffs, v, h: _series_rows(_kernels.ad_series, coeffs, v, h),
         ad_series_derivative=lambda coeffs, v, dv, h: _series_rows(_kernels.ad_series_derivative, coeffs, v, dv, h),
     )
@@ -266,7 +283,7 @@ so3 = LieAlgebra(
     norm=_omega_norm,
     # J^{-1} = I - W/2 + c1 W^2, c1 = (1 - (theta/2) cot(theta/2))/theta^2, and
     # J = I + ((1 - cos theta)/theta^2) W + ((theta - sin theta)/theta^3) W^2
-    **_compiled_forms(_kernels.so3_psi, _kernels.so3_psi_d1),
+    **_compiled_forms("so(3)", _kernels.so3_psi, _kernels.so3_psi_d1),
 )
 """so(3) in vector form ``omega in R^3``: ``ad_omega = hat(omega)``, bracket = cross."""
 
@@ -301,7 +318,7 @@ se3 = LieAlgebra(
     exp=_se3_exp,
     norm=_omega_norm,
     # Phi(v)(h, k) = (psi(w) h, D psi(w)[u] h + psi(w) k) for psi = J^{-1}, J [PC05]
-    **_compiled_forms(_kernels.se3_psi, _kernels.se3_psi_d1),
+    **_compiled_forms("se(3)", _kernels.se3_psi, _kernels.se3_psi_d1),
 )
 """se(3) in vector form ``v = (omega, u) in R^6`` (angular part first) [PC05].
 
@@ -439,6 +456,8 @@ def ad(algebra, v, h):
 
 def _prepare(algebra, q, **arrays):
     """Validate ``q`` and the ``(..., d)`` arrays; broadcast the arrays to one shape."""
+    if not isinstance(algebra, LieAlgebra):
+        raise TypeError(f"`algebra` must be an srkmk LieAlgebra such as srkmk.so3, got {type(algebra).__name__}.")
     q = truncation_index(q)
     checked = [_last_axis(x, algebra.dim, name, algebra.name) for name, x in arrays.items()]
     if all(x.shape == checked[0].shape for x in checked[1:]):
@@ -536,6 +555,71 @@ def _dexp_block(algebra, v, h):
     return algebra.vee(DT.swapaxes(-1, -2))
 
 
+@dataclass(frozen=True)
+class DexpinvOperator:
+    """dexp⁻¹_Ω, its derivative in Ω, and dexp_Ω for one algebra and truncation, validated once.
+
+    Build it with :func:`dexpinv_operator`. Its methods take ``(..., d)`` float arrays of one
+    shape and skip all input checks, for the integrator's inner loop.
+
+    Policy at the edge of validity:
+
+    * the truncated series (integer ``q``) issues a RuntimeWarning where ``algebra.norm(Ω) >= π``,
+      outside the radius the paper states (Eq. (3)); the values are still returned, since the
+      series may still be useful there (the truncation chapter measures how far);
+    * the so(3)/se(3) closed forms (``q=None``) raise a ValueError where dexp_Ω is singular,
+      |ω| = 2πk with k ≥ 1, instead of returning values of size 1e16.
+
+    Attributes
+    ----------
+    algebra : LieAlgebra
+    q : int or None
+        Truncation index (the series keeps k = 0..q), or None for the closed form.
+    """
+
+    algebra: LieAlgebra
+    q: int | None
+
+    def __call__(self, v, h):
+        """dexp⁻¹_v(h)."""
+        if self.q is None:
+            return self.algebra.dexpinv_closed(v, h)
+        out, outside = _ad_series(self.algebra, v, h, _dexpinv_coefficients(self.q))
+        _warn_outside_radius(self.algebra, outside)
+        return out
+
+    def derivative(self, v, dv, h):
+        """d/ds dexp⁻¹_{v + s dv}(h) at s = 0, h fixed."""
+        if self.q is None:
+            return self.algebra.dexpinv_closed_derivative(v, dv, h)
+        out, outside = _ad_series_derivative(self.algebra, v, dv, h, _dexpinv_coefficients(self.q))
+        _warn_outside_radius(self.algebra, outside)
+        return out
+
+    def dexp(self, v, h):
+        """The exact dexp_v(h): the closed form, or the block exponential for matrix algebras."""
+        if self.algebra.dexp_closed is not None:
+            return self.algebra.dexp_closed(v, h)
+        return _dexp_block(self.algebra, v, h)
+
+
+def dexpinv_operator(algebra, q=None) -> DexpinvOperator:
+    """The :class:`DexpinvOperator` of ``algebra`` truncated at ``q`` (None: closed form).
+
+    Raises ValueError if ``q`` is invalid, or if ``q`` is None and the algebra has no
+    closed form.
+    """
+    if not isinstance(algebra, LieAlgebra):
+        raise TypeError(f"`algebra` must be an srkmk LieAlgebra such as srkmk.so3, got {type(algebra).__name__}.")
+    q = truncation_index(q)
+    if q is None and (algebra.dexpinv_closed is None or algebra.dexpinv_closed_derivative is None):
+        raise ValueError(
+            f"`q` is None, which requests the closed form, but {algebra.name} has no closed-form "
+            "dexp^{-1}; pass an integer truncation index q, e.g. q=12."
+        )
+    return DexpinvOperator(algebra, q)
+
+
 def dexp(algebra, v, h, q=None):
     """Right-trivialised derivative of the exponential, ``dexp_v(h)``.
 
@@ -556,26 +640,9 @@ def dexp(algebra, v, h, q=None):
     ndarray, shape (..., d)
     """
     q, (v, h) = _prepare(algebra, q, v=v, h=h)
-    return _dexp(algebra, v, h, q)
-
-
-def _dexp(algebra, v, h, q):
-    """:func:`dexp` without input checks, for the integrator's inner loop."""
     if q is not None:
         return _ad_series(algebra, v, h, _dexp_coefficients(q), check_radius=False)[0]
-    if algebra.dexp_closed is not None:
-        return algebra.dexp_closed(v, h)
-    return _dexp_block(algebra, v, h)
-
-
-def _closed_form(algebra, field, what):
-    f = getattr(algebra, field)
-    if f is None:
-        raise ValueError(
-            f"`q` is None, which requests the closed form, but {algebra.name} has no "
-            f"closed-form {what}; pass an integer truncation index q, e.g. q=12."
-        )
-    return f
+    return DexpinvOperator(algebra, None).dexp(v, h)
 
 
 def dexpinv(algebra, v, h, q=None):
@@ -589,27 +656,16 @@ def dexpinv(algebra, v, h, q=None):
     algebra : LieAlgebra
     v, h : array_like, shape (..., d)
     q : int or None
-        ``None``: the closed form (ValueError if the algebra has none).
-        Integer ``q >= 0``: the series truncated after ``k = q``; a
-        RuntimeWarning is issued if ``algebra.norm(v) >= pi`` anywhere.
+        ``None``: the closed form (ValueError if the algebra has none, or at its
+        singular points |omega| = 2 pi k). Integer ``q >= 0``: the series truncated
+        after ``k = q``; a RuntimeWarning is issued if ``algebra.norm(v) >= pi``.
 
     Returns
     -------
     ndarray, shape (..., d)
     """
     q, (v, h) = _prepare(algebra, q, v=v, h=h)
-    if q is None:
-        _closed_form(algebra, "dexpinv_closed", "dexp^{-1}")
-    return _dexpinv(algebra, v, h, q)
-
-
-def _dexpinv(algebra, v, h, q):
-    """:func:`dexpinv` without input checks, for the integrator's inner loop."""
-    if q is None:
-        return algebra.dexpinv_closed(v, h)
-    out, outside = _ad_series(algebra, v, h, _dexpinv_coefficients(q))
-    _warn_outside_radius(algebra, outside)
-    return out
+    return dexpinv_operator(algebra, q)(v, h)
 
 
 def dexpinv_derivative(algebra, v, dv, h, q=None):
@@ -624,23 +680,11 @@ def dexpinv_derivative(algebra, v, dv, h, q=None):
     algebra : LieAlgebra
     v, dv, h : array_like, shape (..., d)
     q : int or None
-        ``None``: ``algebra.dexpinv_closed_derivative`` (ValueError if none).
-        Integer ``q >= 0``: derivative of the series truncated after ``k = q``.
+        As in :func:`dexpinv`.
 
     Returns
     -------
     ndarray, shape (..., d)
     """
     q, (v, dv, h) = _prepare(algebra, q, v=v, dv=dv, h=h)
-    if q is None:
-        _closed_form(algebra, "dexpinv_closed_derivative", "derivative of dexp^{-1}")
-    return _dexpinv_derivative(algebra, v, dv, h, q)
-
-
-def _dexpinv_derivative(algebra, v, dv, h, q):
-    """:func:`dexpinv_derivative` without input checks, for the integrator's inner loop."""
-    if q is None:
-        return algebra.dexpinv_closed_derivative(v, dv, h)
-    out, outside = _ad_series_derivative(algebra, v, dv, h, _dexpinv_coefficients(q))
-    _warn_outside_radius(algebra, outside)
-    return out
+    return dexpinv_operator(algebra, q).derivative(v, dv, h)

@@ -1,4 +1,4 @@
-"""Itô SDEs on manifolds, paper Eq. (1), and their Lie-algebra form (MATH §1–2).
+"""Itô SDEs on manifolds, paper Eq. (1), and their Lie-algebra form (the book's theory chapter).
 
 Given an action λ and maps f_0, …, f_m : M → g, the SDE is
 
@@ -10,7 +10,7 @@ y(t) = Λ_0(Ω(t)) where
     dΩ = [g_0(Ω) + ½ Σ_i Dg_i(Ω)[g_i(Ω)]] dt + Σ_i g_i(Ω) dW^i,    Ω(0) = 0.
 
 The ½ Σ Dg_i[g_i] term is the Itô correction missing from the paper's Eq. (5); without
-it SRKMK converges to a different process (MATH §2, and the book's theory chapter).
+it SRKMK converges to a different process (the book's theory chapter).
 """
 from __future__ import annotations
 
@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validation as check
 from .actions import Action
-from .lie import _closed_form, _dexp, _dexpinv, _dexpinv_derivative
+from .lie import dexpinv_operator
+from .maps import AffineMaps, RowMaps
 
 _FD_SCALE = np.finfo(float).eps ** (1.0 / 3.0)
 
@@ -55,7 +55,18 @@ def _stack_last(columns: list[np.ndarray]) -> np.ndarray:
     return np.stack(columns, axis=-1)
 
 
-@dataclass(frozen=True)
+def _check_output(name: str, value, expected: tuple[int, ...], what: str) -> None:
+    shape = np.shape(value)
+    if shape != expected:
+        raise ValueError(
+            f"`{name}` returned shape {shape} for {expected[0]} state(s); it must return {what} of shape "
+            f"{expected}, one row per path. Check that it keeps the leading paths axis."
+        )
+    if not np.all(np.isfinite(value)):
+        raise ValueError(f"`{name}` returned NaN or inf at the initial state; check the map and y0.")
+
+
+@dataclass(frozen=True, eq=False)
 class ManifoldSDE:
     """An Itô SDE (1) on a manifold, defined by an action and maps f_i : M → g.
 
@@ -68,24 +79,28 @@ class ManifoldSDE:
         Diffusion generators f_1, …, f_m.
     f_jvp : tuple of callables ``(y, dy) -> (paths, d)`` or None
         Df_i(y)[dy] for i = 1..m. When None, :func:`directional_derivative` is used.
+    compiled : AffineMaps or RowMaps, optional
+        The same maps in a form the compiled integrator reads (:mod:`srkmk.maps`); use
+        :meth:`affine` or :meth:`from_rows` to build an SDE with it.
     """
 
     action: Action
     f0: Callable
     f: tuple[Callable, ...]
     f_jvp: tuple[Callable, ...] | None = None
+    compiled: AffineMaps | RowMaps | None = None
 
     def __post_init__(self):
         if not isinstance(self.action, Action):
-            raise ValueError(
+            raise TypeError(
                 f"`action` must be an srkmk Action, got {type(self.action).__name__}; "
                 "e.g. srkmk.se3_dual() or srkmk.Action(name, algebra, state_shape, act, generator)."
             )
         if not callable(self.f0):
-            raise ValueError(f"`f0` must be a callable M -> g, got {self.f0!r}.")
+            raise TypeError(f"`f0` must be a callable M -> g, got {self.f0!r}.")
         if (callable(self.f) or not isinstance(self.f, Sequence) or len(self.f) == 0
                 or not all(callable(fi) for fi in self.f)):
-            raise ValueError(
+            raise TypeError(
                 f"`f` must be a non-empty sequence of callables f_1..f_m, got {self.f!r}; "
                 "for one noise pass f=(f1,)."
             )
@@ -93,11 +108,49 @@ class ManifoldSDE:
         if self.f_jvp is not None:
             if (not isinstance(self.f_jvp, Sequence) or len(self.f_jvp) != len(self.f)
                     or not all(callable(j) for j in self.f_jvp)):
-                raise ValueError(
+                raise TypeError(
                     f"`f_jvp` must hold one Jacobian-vector product per diffusion map ({len(self.f)}), "
                     f"got {self.f_jvp!r}; pass None to use finite differences."
                 )
             object.__setattr__(self, "f_jvp", tuple(self.f_jvp))
+        if self.compiled is not None:
+            if not isinstance(self.compiled, (AffineMaps, RowMaps)):
+                raise TypeError(f"`compiled` must be AffineMaps, RowMaps or None, got {type(self.compiled).__name__}.")
+            size = int(np.prod(self.state_shape))
+            c = self.compiled
+            if c.n_noise != self.n_noise or c.dim != self.action.algebra.dim or \
+                    (isinstance(c, AffineMaps) and c.size != size):
+                raise ValueError(
+                    f"`compiled` maps must have m = {self.n_noise} noises, algebra dimension "
+                    f"{self.action.algebra.dim} and state size {size}, got m = {c.n_noise}, d = {c.dim}."
+                )
+
+    @classmethod
+    def affine(cls, action: Action, L, c=None) -> ManifoldSDE:
+        """The SDE with affine maps f_k(y) = L_k y + c_k (see :class:`srkmk.AffineMaps`).
+
+        Parameters
+        ----------
+        action : Action
+        L : array, shape (m + 1, d, D)
+            Index 0 is the drift generator f_0; D is the flattened state size.
+        c : array, shape (m + 1, d), optional
+        """
+        maps = AffineMaps(L, c)
+        m = maps.n_noise
+        return cls(action, maps.evaluate(0), tuple(maps.evaluate(k) for k in range(1, m + 1)),
+                   tuple(maps.jvp(k) for k in range(1, m + 1)), compiled=maps)
+
+    @classmethod
+    def from_rows(cls, action: Action, evaluate: Callable, jvp: Callable, params, n_noise: int) -> ManifoldSDE:
+        """The SDE with user maps written as row functions (see :class:`srkmk.RowMaps`).
+
+        ``evaluate(k, y, params, out)`` writes f_k(y) and ``jvp(k, y, dy, params, out)``
+        writes Df_k(y)[dy] for one flattened state; srkmk compiles both with numba.
+        """
+        maps = RowMaps(evaluate, jvp, params, n_noise, action.algebra.dim)
+        return cls(action, maps.evaluate_batch(0), tuple(maps.evaluate_batch(k) for k in range(1, n_noise + 1)),
+                   tuple(maps.jvp_batch(k) for k in range(1, n_noise + 1)), compiled=maps)
 
     @property
     def n_noise(self) -> int:
@@ -112,6 +165,26 @@ class ManifoldSDE:
         if self.f_jvp is not None:
             return self.f_jvp[i](y, dy)
         return directional_derivative(self.f[i], y, dy)
+
+    def check_maps(self, y: np.ndarray) -> None:
+        """Evaluate every map once at the states ``y`` (paths, *state_shape) and check its output.
+
+        Raises ValueError naming the map that returns the wrong shape or a non-finite value,
+        so that a mistake in a user map is reported at the call, not deep inside a step. A
+        user-defined action (one without a compiled implementation) is checked too.
+        """
+        paths, d = y.shape[0], self.action.algebra.dim
+        algebra_shape, algebra = (paths, d), f"an element of {self.action.algebra.name}"
+        _check_output("f0", self.f0(y), algebra_shape, algebra)
+        for i, fi in enumerate(self.f):
+            value = fi(y)
+            _check_output(f"f[{i}]", value, algebra_shape, algebra)
+            if self.f_jvp is not None:
+                _check_output(f"f_jvp[{i}]", self.f_jvp[i](y, y), algebra_shape, algebra)
+            if self.action.kernel is None:
+                _check_output("action.generator", self.action.generator(value, y), y.shape, "a tangent vector")
+        if self.action.kernel is None:
+            _check_output("action.act", self.action.act(np.zeros(algebra_shape), y), y.shape, "a state")
 
     # --- Ambient coefficients of Eq. (1) -------------------------------------------------
 
@@ -136,74 +209,76 @@ class ManifoldSDE:
             drift = drift + 0.5 * (gen(self._jvp(i, y, Fi), y) + dgen)
         return drift
 
+    def ambient_column(self, k: int, y: np.ndarray) -> np.ndarray:
+        """F_{k+1}(y), the k-th diffusion column, shape (paths, *state_shape)."""
+        return self.vector_field(self.f[k], y)
+
     def ambient_diffusion(self, y: np.ndarray) -> np.ndarray:
         """[F_1(y), …, F_m(y)] stacked on a last axis, shape (paths, *state_shape, m)."""
         return np.stack([self.vector_field(fi, y) for fi in self.f], axis=-1)
 
-    # --- The Lie-algebra SDE about a base point ------------------------------------------
+    def lie_algebra_sde(self, q: int | None, ito_correction: bool = True) -> LieAlgebraSDE:
+        """The Ω-SDE about any base point, with dexp⁻¹ truncated at ``q`` (None: closed form).
 
-    def lie_algebra_sde(self, y0: np.ndarray, q: int | None, ito_correction: bool = True) -> LieAlgebraSDE:
-        """The Ω-SDE of MATH §2 about the base point ``y0`` (paths, *state_shape).
-
-        ``q`` is the dexp⁻¹ truncation index (None: closed form). ``ito_correction=False``
-        gives the paper-literal Eq. (5), which omits ½ Σ Dg_i[g_i].
+        ``ito_correction=False`` gives the paper-literal Eq. (5), which omits ½ Σ Dg_i[g_i].
         """
-        return LieAlgebraSDE(self, y0, check.truncation_index(q), bool(ito_correction))
+        return LieAlgebraSDE(self, q, ito_correction)
 
 
 class LieAlgebraSDE:
-    """Coefficients of the Ω-SDE about a fixed base point (MATH §2), batched over paths.
+    """Coefficients of the Ω-SDE about a base point y_0, batched over paths.
 
-    ``drift(Ω)`` is (paths, d) and ``diffusion(Ω)`` is (paths, d, m); ``at_zero()`` gives
-    both at Ω = 0 cheaply.
+    Built once per solve: the dexp⁻¹ operator is validated here, and every method takes
+    the base points ``y0`` (paths, *state_shape) of the current step as an argument.
+    ``drift`` is (paths, d), ``diffusion`` (paths, d, m), ``column`` (paths, d).
     """
 
-    def __init__(self, sde: ManifoldSDE, y0: np.ndarray, q: int | None, ito_correction: bool):
-        self.sde, self.y0, self.q, self.ito_correction = sde, y0, q, ito_correction
-        self.algebra = sde.action.algebra
-        if q is None:  # fail here, not deep inside a step, if there is no closed form
-            _closed_form(self.algebra, "dexpinv_closed", "dexp^{-1}")
-            _closed_form(self.algebra, "dexpinv_closed_derivative", "derivative of dexp^{-1}")
+    def __init__(self, sde: ManifoldSDE, q: int | None, ito_correction: bool = True):
+        if not isinstance(ito_correction, bool):
+            raise TypeError(f"`ito_correction` must be True or False, got {ito_correction!r}.")
+        self.sde, self.ito_correction = sde, ito_correction
+        self.dexpinv = dexpinv_operator(sde.action.algebra, q)
 
-    def _g(self, omega, fy):
-        return _dexpinv(self.algebra, omega, fy, self.q)
-
-    def drift(self, omega: np.ndarray) -> np.ndarray:
+    def drift(self, omega: np.ndarray, y0: np.ndarray) -> np.ndarray:
         """g_0(Ω) + ½ Σ_i Dg_i(Ω)[g_i(Ω)] (without the sum if ``ito_correction`` is off).
 
-        With y = Λ_0(Ω) and dy_i = λ_*(dexp_Ω g_i)(y) (MATH §2),
+        With y = Λ_0(Ω) and dy_i = λ_*(dexp_Ω g_i)(y),
 
             Dg_i(Ω)[g_i] = ∂_Ω dexp⁻¹[g_i](f_i(y)) + dexp⁻¹_Ω(Df_i(y)[dy_i]),
 
         and since dexp⁻¹_Ω is linear, the drift is evaluated with one dexp⁻¹ for g_0 and
         the Df_i terms together: dexp⁻¹_Ω(f_0(y) + ½ Σ Df_i(y)[dy_i]) + ½ Σ ∂_Ω dexp⁻¹[g_i](f_i(y)).
         """
-        alg, act, sde = self.algebra, self.sde.action, self.sde
-        y = act.act(omega, self.y0)
+        act, sde, dexpinv = self.sde.action, self.sde, self.dexpinv
+        y = act.act(omega, y0)
         h = sde.f0(y)
         if not self.ito_correction:
-            return self._g(omega, h)
+            return dexpinv(omega, h)
         derivatives = []
         for i, fi in enumerate(sde.f):
             fy = fi(y)
-            g = self._g(omega, fy)
-            dy = act.generator(_dexp(alg, omega, g, None), y)
+            g = dexpinv(omega, fy)
+            dy = act.generator(dexpinv.dexp(omega, g), y)
             h = h + 0.5 * sde._jvp(i, y, dy)
-            derivatives.append(_dexpinv_derivative(alg, omega, g, fy, self.q))
-        return self._g(omega, h) + 0.5 * sum(derivatives[1:], derivatives[0])
+            derivatives.append(dexpinv.derivative(omega, g, fy))
+        return dexpinv(omega, h) + 0.5 * sum(derivatives[1:], derivatives[0])
 
-    def diffusion(self, omega: np.ndarray) -> np.ndarray:
+    def column(self, k: int, omega: np.ndarray, y0: np.ndarray) -> np.ndarray:
+        """g_{k+1}(Ω) = dexp⁻¹_Ω(f_{k+1}(Λ_0(Ω)))."""
+        return self.dexpinv(omega, self.sde.f[k](self.sde.action.act(omega, y0)))
+
+    def diffusion(self, omega: np.ndarray, y0: np.ndarray) -> np.ndarray:
         """[g_1(Ω), …, g_m(Ω)] stacked on a last axis."""
-        y = self.sde.action.act(omega, self.y0)
-        return _stack_last([self._g(omega, fi(y)) for fi in self.sde.f])
+        y = self.sde.action.act(omega, y0)
+        return _stack_last([self.dexpinv(omega, fi(y)) for fi in self.sde.f])
 
-    def at_zero(self) -> tuple[np.ndarray, np.ndarray]:
+    def at_zero(self, y0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Drift and diffusion at Ω = 0, where Λ_0 = id, dexp⁻¹_0 = id and dexp_0 = id.
 
         There Dg_i(0)[g_i] = −½[f_i, f_i] + Df_i(y_0)[F_i(y_0)] = Df_i(y_0)[F_i(y_0)], so the
-        drift is f_0(y_0) + ½ Σ Df_i(y_0)[F_i(y_0)] (MATH §2), for every q.
+        drift is f_0(y_0) + ½ Σ Df_i(y_0)[F_i(y_0)], for every q.
         """
-        sde, y0 = self.sde, self.y0
+        sde = self.sde
         fys = [fi(y0) for fi in sde.f]
         drift = sde.f0(y0)
         if self.ito_correction:

@@ -1,20 +1,33 @@
 """Stochastic Runge–Kutta schemes of Rößler's SRI class, as validated data.
 
-An SRI scheme with s stages for the Itô SDE dX = a(X) dt + b(X) dW reads
-(Rößler 2010, SIAM J. Numer. Anal. 48(3), Eq. (3.1), scalar noise):
+An SRI scheme with s stages for the Itô SDE dX = a(X) dt + Σ_k b^k(X) dW_k comes in two
+forms (Rößler 2010, SIAM J. Numer. Anal. 48(3), 922–952):
 
-    H0_i = X + Σ_j A0_ij a(H0_j) h + Σ_j B0_ij b(H1_j) I_(1,0)/h
-    H1_i = X + Σ_j A1_ij a(H0_j) h + Σ_j B1_ij b(H1_j) √h
-    X'   = X + Σ_i α_i a(H0_i) h
-             + Σ_i (β1_i ΔW + β2_i I_(1,1)/√h + β3_i I_(1,0)/h + β4_i I_(1,1,1)/h) b(H1_i)
+* **scalar noise** (m = 1), with I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6:
 
-The coefficients below use Rößler's symbols. They were checked against
-StochasticDiffEq.jl (``constructSRIW1``) and are verified by the order
-conditions in ``tests/test_tableaux.py``.
+      H0_i = X + Σ_j A0_ij a(H0_j) h + Σ_j B0_ij b(H1_j) I_(1,0)/h
+      H1_i = X + Σ_j A1_ij a(H0_j) h + Σ_j B1_ij b(H1_j) √h
+      X'   = X + Σ_i α_i a(H0_i) h
+               + Σ_i (β1_i ΔW + β2_i I_(1,1)/√h + β3_i I_(1,0)/h + β4_i I_(1,1,1)/h) b(H1_i)
+
+* **general noise** (any m), with the double integrals I_(l,k) (Lévy areas included):
+
+      H0_i     = X + Σ_j A0_ij a(H0_j) h
+      H^(k)_i  = X + Σ_j A1_ij a(H0_j) h + Σ_j Σ_l B1_ij b^l(H^(l)_j) I_(l,k)/√h
+      X'       = X + Σ_i α_i a(H0_i) h + Σ_i Σ_k (β1_i ΔW_k + β2_i √h) b^k(H^(k)_i)
+
+  The roles of √h and I/√h swap between the two forms. The general form has no B0, β3, β4:
+  those would need I_(k,0) and I_(k,k,k) for m > 1, which srkmk does not simulate. Its
+  strong order 1 conditions, from the Itô–Taylor expansion of b^k(H^(k)_i), are
+  αᵀe = 1, β1ᵀe = 1, β2ᵀe = 0, β1ᵀB1e = 0, β2ᵀB1e = 1, β2ᵀA1e = 0, β2ᵀ(B1e)² = 0 and
+  β2ᵀB1(B1e) = 0 (tested in ``tests/test_tableaux.py``).
+
+The coefficients below use Rößler's symbols. They were checked against StochasticDiffEq.jl
+(``constructSRIW1``) and are verified by the order conditions in ``tests/test_tableaux.py``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction as Fr
 
 import numpy as np
@@ -28,8 +41,7 @@ def _matrix(s: int, entries: dict[tuple[int, int], Fr]) -> np.ndarray:
     return out
 
 
-def _row_entries(A: np.ndarray, B: np.ndarray, i: int) -> tuple:
-    return tuple((j, float(A[i, j]), float(B[i, j])) for j in range(i) if A[i, j] or B[i, j])
+_COEFFICIENTS = ("A0", "A1", "B0", "B1", "alpha", "beta1", "beta2", "beta3", "beta4")
 
 
 @dataclass(frozen=True)
@@ -43,20 +55,8 @@ class SRITableau:
     strong_order : float
         Strong order of convergence for the noise class in ``noise``.
     noise : str
-        ``"general"`` (any number m of noises) or ``"scalar"`` (m = 1 only).
-    random_variables : tuple of str
-        The random variables the step needs, among ``"dW"``, ``"I10"``.
-    needs_a, needs_b : tuple of bool, length s
-        Whether a(H0_i), b(H1_i) enter the step at all (derived).
-    h0_is_x, h1_is_x : tuple of bool, length s
-        Whether stage H0_i, H1_i equals X, so a(X), b(X) can be reused (derived).
-    h0_entries, h1_entries : tuple, length s
-        Per row i, ``(j, A_ij, B_ij)`` for the nonzero entries of (A0, B0), (A1, B1) as
-        Python floats (derived; indexing numpy arrays costs more per step than the arithmetic).
-    beta_terms : tuple of (k, ndarray (s, 1, 1))
-        β_1 and the nonzero β_2..β_4 (k = 0..3), shaped to weight (stages, paths, m) (derived).
-    has_noise : tuple of bool, length s
-        Whether some β_k[i] ≠ 0 (derived).
+        ``"general"`` (any number m of noises, in the general form for m > 1) or
+        ``"scalar"`` (m = 1 only).
     citation : str
     A0, A1, B0, B1 : ndarray, shape (s, s)
         Strictly lower-triangular stage matrices.
@@ -77,55 +77,61 @@ class SRITableau:
     beta2: np.ndarray
     beta3: np.ndarray
     beta4: np.ndarray
-    random_variables: tuple[str, ...] = field(init=False)
-    needs_a: tuple[bool, ...] = field(init=False, repr=False)
-    needs_b: tuple[bool, ...] = field(init=False, repr=False)
-    h0_is_x: tuple[bool, ...] = field(init=False, repr=False)
-    h1_is_x: tuple[bool, ...] = field(init=False, repr=False)
-    h0_entries: tuple = field(init=False, repr=False)
-    h1_entries: tuple = field(init=False, repr=False)
-    beta_terms: tuple = field(init=False, repr=False)
-    has_noise: tuple[bool, ...] = field(init=False, repr=False)
 
     def __post_init__(self):
+        for key in _COEFFICIENTS:
+            try:
+                arr = np.array(getattr(self, key), dtype=float)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"`{key}` of tableau {self.name!r} must be an array of real numbers.") from exc
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"`{key}` of tableau {self.name!r} must be finite, got {arr.tolist()}.")
+            arr.flags.writeable = False
+            object.__setattr__(self, key, arr)
         s = len(self.alpha)
         for key in ("A0", "A1", "B0", "B1"):
             mat = getattr(self, key)
-            assert mat.shape == (s, s) and not np.triu(mat).any(), f"{key} must be strictly lower triangular"
+            if mat.shape != (s, s) or np.triu(mat).any():
+                raise ValueError(
+                    f"`{key}` of tableau {self.name!r} must be a strictly lower-triangular "
+                    f"{s} x {s} matrix (explicit scheme with {s} stages), got {mat.tolist()}."
+                )
         for key in ("beta1", "beta2", "beta3", "beta4"):
-            assert getattr(self, key).shape == (s,), f"{key} must have {s} entries"
-        assert self.noise in ("general", "scalar")
-        if self.noise == "general":
-            # Only the Euler–Maruyama structure extends to m noises without iterated integrals.
-            assert not (self.B0.any() or self.B1.any() or self.beta2.any() or self.beta3.any() or self.beta4.any())
-        needs_i10 = self.B0.any() or self.beta3.any() or self.beta4.any()
-        object.__setattr__(self, "random_variables", ("dW", "I10") if needs_i10 else ("dW",))
-        # The evaluation plan of the generic step: skip unused stages, reuse stages equal to X.
-        betas = np.stack([self.beta1, self.beta2, self.beta3, self.beta4])
-        derived = {
-            "needs_a": (self.alpha != 0) | self.A0.any(axis=0) | self.A1.any(axis=0),
-            "needs_b": betas.any(axis=0) | self.B0.any(axis=0) | self.B1.any(axis=0),
-            "h0_is_x": ~(self.A0.any(axis=1) | self.B0.any(axis=1)),
-            "h1_is_x": ~(self.A1.any(axis=1) | self.B1.any(axis=1)),
-        }
-        for key, value in derived.items():
-            object.__setattr__(self, key, tuple(bool(v) for v in value))
-        object.__setattr__(self, "h0_entries", tuple(_row_entries(self.A0, self.B0, i) for i in range(s)))
-        object.__setattr__(self, "h1_entries", tuple(_row_entries(self.A1, self.B1, i) for i in range(s)))
-        object.__setattr__(self, "beta_terms", tuple(
-            (k, beta[:, None, None]) for k, beta in enumerate(betas) if k == 0 or beta.any()))
-        object.__setattr__(self, "has_noise", tuple(bool(v) for v in betas.any(axis=0)))
+            if np.shape(getattr(self, key)) != (s,):
+                raise ValueError(
+                    f"`{key}` of tableau {self.name!r} must have {s} entries, one per stage, "
+                    f"got shape {np.shape(getattr(self, key))}."
+                )
+        if self.noise not in ("general", "scalar"):
+            raise ValueError(f"`noise` must be 'general' or 'scalar', got {self.noise!r}.")
+        if self.noise == "general" and (self.B0.any() or self.beta3.any() or self.beta4.any()):
+            raise ValueError(
+                f"tableau {self.name!r} has B0, beta3 or beta4 terms, which need I_(k,0) and "
+                "I_(k,k,k) for m > 1 noises; declare it with noise='scalar'."
+            )
 
     @property
     def stages(self) -> int:
         return len(self.alpha)
 
+    @property
+    def needs_I10(self) -> bool:
+        """Whether the scalar-noise step uses I_(1,0) (B0, β3 or β4 nonzero)."""
+        return bool(self.B0.any() or self.beta3.any() or self.beta4.any())
+
+    @property
+    def needs_iterated(self) -> bool:
+        """Whether the general-noise step uses the double integrals I_(l,k) (B1 or β2 nonzero)."""
+        return bool(self.B1.any() or self.beta2.any())
+
     def check_noise(self, n_noise: int) -> None:
         """Raise a ValueError if the scheme cannot handle ``n_noise`` Wiener processes."""
         if self.noise == "scalar" and n_noise != 1:
             raise ValueError(
-                f"scheme {self.name!r} supports scalar noise only (m = 1), got m = {n_noise}; "
-                "use 'EM' for m > 1 noises."
+                f"scheme {self.name!r} supports scalar noise only (m = 1), got m = {n_noise}: its "
+                "order rests on I_(1,0) and I_(1,1,1), and for m > 1 noises it would need the mixed "
+                "integrals I_(k,0), I_(k,l,j), which srkmk does not simulate. Use 'SRI2' (strong "
+                "order 1 for any m, with Lévy areas) or 'EM'."
             )
 
 
@@ -146,8 +152,9 @@ EM = SRITableau(
 SRI2 = SRITableau(
     name="SRI2",
     strong_order=1.0,
-    noise="scalar",
-    citation="Rößler (2010), SIAM J. Numer. Anal. 48(3), 922–952: the strong order 1.0 SRI scheme SRI2.",
+    noise="general",
+    citation="Rößler (2010), SIAM J. Numer. Anal. 48(3), 922–952: the strong order 1.0 SRI scheme SRI2, "
+    "in its scalar-noise form for m = 1 and its general-noise form for m > 1.",
     A0=_matrix(3, {(2, 1): Fr(1)}),
     A1=_matrix(3, {(2, 1): Fr(1), (3, 1): Fr(1)}),
     B0=_matrix(3, {}),

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import srkmk
-from srkmk import Solver, auv_sde, casimirs, initial_value, simulate, strong_convergence
+from srkmk import BrownianPaths, Solver, auv_sde, casimirs, initial_value, simulate, strong_convergence
 
 T = 1.0
 SCHEMES = ["EM", "SRI2", "SRIW1"]
@@ -29,7 +29,7 @@ def sde():
 @pytest.fixture(scope="module")
 def casimir_runs(sde):
     runs = [(Solver("SRI2"), 2**10), (Solver("SRI2", form="ambient"), 2**10)]
-    g, a = simulate(sde, initial_value(), T, runs, n_paths=1, seed=2024, save_trajectory=True)
+    g, a = simulate(sde, initial_value(), runs, BrownianPaths(1, 1, T, 2**10, seed=2024), save_trajectory=True)
     return g, a
 
 
@@ -69,7 +69,7 @@ def test_ambient_srk1_drifts_off_casimirs(casimir_runs):
 
 def test_all_solvers_run_and_are_finite(sde):
     solvers = [Solver(s, form=f) for s in SCHEMES for f in ("srkmk", "ambient")]
-    outs = simulate(sde, initial_value(), T, [(s, 2**6) for s in solvers], n_paths=4, seed=5)
+    outs = simulate(sde, initial_value(), [(s, 2**6) for s in solvers], BrownianPaths(4, 1, T, 2**6, seed=5))
     for solver, y in zip(solvers, outs):
         assert y.shape == (4, 6), solver.label
         assert np.all(np.isfinite(y)), solver.label

@@ -11,7 +11,7 @@ import pytest
 from scipy import stats
 
 import srkmk
-from srkmk import BrownianPaths, Solver, coarsen, simulate, solve
+from srkmk import BrownianPaths, Increments, Solver, simulate, solve
 
 Z_TOL = 5.0  # standard errors; see module docstring
 
@@ -42,15 +42,15 @@ def check_moments(dW, I10, h):
 def test_fine_moments():
     bp = BrownianPaths(n_paths=20000, n_noise=1, T=1.0, n_steps=4, seed=2024)
     assert bp.h == 0.25
-    dW, I10 = bp.increments()
-    assert dW.shape == I10.shape == (4, 20000, 1)
-    check_moments(dW, I10, bp.h)
+    inc = bp.increments()
+    assert inc.dW.shape == inc.I10.shape == (20000, 4, 1) and inc.area is None
+    check_moments(inc.dW, inc.I10, bp.h)
 
 
 def test_fine_moments_are_sensitive():
     """Negative control: the same check rejects I10 with a wrong variance (ζ-term doubled)."""
     bp = BrownianPaths(n_paths=20000, n_noise=1, T=1.0, n_steps=4, seed=2024)
-    dW, I10 = bp.increments()
+    dW, I10 = bp.increments().dW, bp.increments().I10
     wrong = I10 + (I10 - 0.5 * bp.h * dW)  # Var = h³/3 + h³/4 (wrong), Cov unchanged
     with pytest.raises(AssertionError, match="Var I10"):
         check_moments(dW, wrong, bp.h)
@@ -58,8 +58,9 @@ def test_fine_moments_are_sensitive():
 
 def test_multidimensional_noise_components_independent():
     bp = BrownianPaths(n_paths=5000, n_noise=3, T=1.0, n_steps=4, seed=7)
-    dW, I10 = bp.increments()
-    assert dW.shape == (4, 5000, 3)
+    inc = bp.increments()
+    dW, I10 = inc.dW, inc.I10
+    assert dW.shape == (5000, 4, 3) and inc.area.shape == (5000, 4, 3, 3)
     for k in range(3):
         check_moments(dW[..., k], I10[..., k], bp.h)
     # E[ΔW_1 ΔW_2] = 0 (independent components), 5 SE.
@@ -71,77 +72,87 @@ def test_multidimensional_noise_components_independent():
 @pytest.fixture(scope="module")
 def fine():
     bp = BrownianPaths(n_paths=50, n_noise=2, T=1.0, n_steps=64, seed=11)
-    dW, I10 = bp.increments()
-    return bp, dW, I10
+    return bp, bp.increments()
 
 
 @pytest.mark.parametrize("factor", [1, 2, 4, 16, 64])
 def test_coarsen_matches_direct_reconstruction(fine, factor):
-    bp, dW, I10 = fine
-    h = bp.h
-    cdW, cI10 = coarsen(dW, I10, h, factor)
+    bp, inc = fine
+    h, dW, I10 = bp.h, inc.dW, inc.I10
+    coarse = inc.coarsen(factor)
     n_coarse = 64 // factor
-    assert cdW.shape == cI10.shape == (n_coarse,) + dW.shape[1:]
-    W = np.concatenate([np.zeros((1,) + dW.shape[1:]), np.cumsum(dW, axis=0)])  # W at t_0..t_64
+    assert coarse.h == pytest.approx(h * factor)
+    assert coarse.dW.shape == coarse.I10.shape == (50, n_coarse, 2)
+    W = np.concatenate([np.zeros((50, 1, 2)), np.cumsum(dW, axis=1)], axis=1)  # W at t_0..t_64
     for c in range(n_coarse):
         k0, k1 = c * factor, (c + 1) * factor
         # ΔW over the coarse step, and
         # I10 = ∫ (W_s − W_{t0}) ds = Σ_k [I10_k + h (W_{t_k} − W_{t0})]  (exact for each piece).
-        expected_dW = W[k1] - W[k0]
-        expected_I10 = I10[k0:k1].sum(axis=0) + h * (W[k0:k1] - W[k0]).sum(axis=0)
+        expected_dW = W[:, k1] - W[:, k0]
+        expected_I10 = I10[:, k0:k1].sum(axis=1) + h * (W[:, k0:k1] - W[:, k0:k0 + 1]).sum(axis=1)
         # 1e-14: sums of ≤ 64 terms of size ≤ ~1 in different order; rounding is ~1e-16 each.
-        np.testing.assert_allclose(cdW[c], expected_dW, rtol=0, atol=1e-14)
-        np.testing.assert_allclose(cI10[c], expected_I10, rtol=0, atol=1e-14)
-
-
-def test_coarsen_sums_dW_exactly(fine):
-    bp, dW, I10 = fine
-    cdW, _ = coarsen(dW, I10, bp.h, 64)
-    # 1e-14: reordering a 64-term float sum.
-    np.testing.assert_allclose(cdW[0], dW.sum(axis=0), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(coarse.dW[:, c], expected_dW, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(coarse.I10[:, c], expected_I10, rtol=0, atol=1e-14)
 
 
 def test_coarsen_two_halves_by_chen(fine):
-    """Two adjacent intervals: I10 = Z_a + Z_b + ΔW_a h_b (MATH §6), with h_b = 32 h."""
-    bp, dW, I10 = fine
-    a_dW, a_I10 = coarsen(dW[:32], I10[:32], bp.h, 32)
-    b_dW, b_I10 = coarsen(dW[32:], I10[32:], bp.h, 32)
-    c_dW, c_I10 = coarsen(dW, I10, bp.h, 64)
-    np.testing.assert_allclose(c_dW, a_dW + b_dW, rtol=0, atol=1e-14)  # rounding only
-    np.testing.assert_allclose(c_I10, a_I10 + b_I10 + a_dW * (32 * bp.h), rtol=0, atol=1e-14)
+    """Two adjacent intervals: I10 = Z_a + Z_b + ΔW_a h_b, with h_b = 32 h."""
+    bp, inc = fine
+    a = Increments(bp.h, inc.dW[:, :32], inc.I10[:, :32]).coarsen(32)
+    b = Increments(bp.h, inc.dW[:, 32:], inc.I10[:, 32:]).coarsen(32)
+    c = inc.coarsen(64)
+    np.testing.assert_allclose(c.dW, a.dW + b.dW, rtol=0, atol=1e-14)  # rounding only
+    np.testing.assert_allclose(c.I10, a.I10 + b.I10 + a.dW * (32 * bp.h), rtol=0, atol=1e-14)
 
 
 def test_coarsen_associative(fine):
-    bp, dW, I10 = fine
-    h = bp.h
-    d4 = coarsen(dW, I10, h, 4)
-    d22 = coarsen(*coarsen(dW, I10, h, 2), 2 * h, 2)
-    d8 = coarsen(dW, I10, h, 8)
-    d242 = coarsen(*coarsen(*coarsen(dW, I10, h, 2), 2 * h, 4), 8 * h, 1)
-    for a, b in ((d4, d22), (d8, d242)):
-        for x, y in zip(a, b):
+    _, inc = fine
+    pairs = ((inc.coarsen(4), inc.coarsen(2).coarsen(2)), (inc.coarsen(8), inc.coarsen(2).coarsen(4).coarsen(1)))
+    for a, b in pairs:
+        assert a.h == pytest.approx(b.h)
+        for x, y in ((a.dW, b.dW), (a.I10, b.I10), (a.area, b.area)):
             np.testing.assert_allclose(x, y, rtol=0, atol=1e-14)  # rounding only
 
 
 def test_coarsen_factor_one_is_identity(fine):
-    bp, dW, I10 = fine
-    a, b = coarsen(dW, I10, bp.h, 1)
-    assert np.array_equal(a, dW) and np.array_equal(b, I10)
+    _, inc = fine
+    assert inc.coarsen(1) is inc
+
+
+def test_stream_layout_unchanged_for_scalar_noise():
+    """ΔW and I_(1,0) keep the values they had before Lévy areas were added: per path one
+    stream, per step the pair (z, ζ); coarse grids summed left to right (bit for bit)."""
+    bp = BrownianPaths(n_paths=3, n_noise=1, T=1.0, n_steps=16, seed=2024)
+    grids = next(bp.blocks(range(3), 16, (1, 4), I10=True))
+    root = np.random.SeedSequence(2024)
+    h = 1.0 / 16
+    z = np.stack([np.random.Generator(np.random.PCG64(np.random.SeedSequence(root.entropy, spawn_key=(p,))))
+                  .standard_normal((16, 2, 1)) for p in range(3)])
+    dW = np.sqrt(h) * z[:, :, 0]
+    I10 = 0.5 * h * (dW + np.sqrt(h) * z[:, :, 1] / np.sqrt(3.0))
+    assert np.array_equal(grids[1].dW, dW) and np.array_equal(grids[1].I10, I10)
+    coarse_dW, coarse_I10 = dW[:, 0::4].copy(), I10[:, 0::4].copy()
+    lagged = coarse_I10 * 0.0
+    for j in range(1, 4):
+        coarse_dW += dW[:, j::4]
+        coarse_I10 += I10[:, j::4]
+    for j in range(4):
+        lagged += (h * (3 - j)) * dW[:, j::4]
+    assert np.array_equal(grids[4].dW, coarse_dW)
+    assert np.array_equal(grids[4].I10, coarse_I10 + lagged)
 
 
 # --------------------------------------------------------------------------- aggregation in distribution
 @pytest.fixture(scope="module")
 def coarse_sample():
     bp = BrownianPaths(n_paths=20000, n_noise=1, T=1.0, n_steps=64, seed=99)
-    dW, I10 = bp.increments()
-    H = 16 * bp.h
-    cdW, cI10 = coarsen(dW, I10, bp.h, 16)
-    return H, cdW, cI10
+    coarse = bp.increments().coarsen(16)
+    return coarse.h, coarse.dW, coarse.I10
 
 
 def test_coarse_moments(coarse_sample):
     H, cdW, cI10 = coarse_sample
-    assert H == 0.25 and cdW.shape == (4, 20000, 1)
+    assert H == 0.25 and cdW.shape == (20000, 4, 1)
     check_moments(cdW, cI10, H)
 
 
@@ -159,10 +170,10 @@ def test_coarse_I10_conditional_law_ks(coarse_sample):
 def test_ks_detects_wrong_aggregation():
     """Negative control: aggregating without the Chen cross term is rejected."""
     bp = BrownianPaths(n_paths=20000, n_noise=1, T=1.0, n_steps=64, seed=99)
-    dW, I10 = bp.increments()
+    inc = bp.increments()
     H = 16 * bp.h
-    naive_I10 = I10.reshape(4, 16, 20000, 1).sum(axis=1)
-    cdW = dW.reshape(4, 16, 20000, 1).sum(axis=1)
+    naive_I10 = inc.I10.reshape(20000, 4, 16, 1).sum(axis=2)
+    cdW = inc.dW.reshape(20000, 4, 16, 1).sum(axis=2)
     z = (naive_I10 - 0.5 * H * cdW).ravel() / np.sqrt(H**3 / 12)
     assert stats.kstest(z, "norm").pvalue < 1e-3
 
@@ -170,36 +181,45 @@ def test_ks_detects_wrong_aggregation():
 # --------------------------------------------------------------------------- reproducibility, chunks
 def test_paths_subrange_bitwise():
     bp = BrownianPaths(n_paths=10, n_noise=2, T=1.0, n_steps=16, seed=5)
-    dW_all, I10_all = bp.increments(range(0, 10))
-    dW_sub, I10_sub = bp.increments(range(3, 7))
-    assert np.array_equal(dW_all[:, 3:7], dW_sub)
-    assert np.array_equal(I10_all[:, 3:7], I10_sub)
+    full, sub = bp.increments(range(0, 10)), bp.increments(range(3, 7))
+    for a, b in ((full.dW, sub.dW), (full.I10, sub.I10), (full.area, sub.area)):
+        assert np.array_equal(a[3:7], b)
 
 
-def test_block_steps_bitwise():
-    bp = BrownianPaths(n_paths=6, n_noise=1, T=2.0, n_steps=16, seed=5)
+def test_paths_independent_of_n_paths():
+    a = BrownianPaths(n_paths=4, n_noise=3, T=1.0, n_steps=8, seed=5).increments()
+    b = BrownianPaths(n_paths=9, n_noise=3, T=1.0, n_steps=8, seed=5).increments()
+    assert np.array_equal(a.dW, b.dW[:4]) and np.array_equal(a.area, b.area[:4])
+
+
+@pytest.mark.parametrize("n_noise", [1, 3])
+def test_block_steps_bitwise(n_noise):
+    bp = BrownianPaths(n_paths=6, n_noise=n_noise, T=2.0, n_steps=16, seed=5)
     parts = {}
     for block in (1, 4, 16):
-        blocks = list(bp.blocks(range(6), block))
+        blocks = [g[1] for g in bp.blocks(range(6), block, I10=True)]
         assert len(blocks) == 16 // block
-        assert all(d.shape == (block, 6, 1) for d, _ in blocks)
-        parts[block] = (np.concatenate([d for d, _ in blocks]), np.concatenate([i for _, i in blocks]))
+        assert all(b.dW.shape == (6, block, n_noise) for b in blocks)
+        parts[block] = [np.concatenate([getattr(b, key) for b in blocks], axis=1) for key in ("dW", "I10")]
+        if n_noise > 1:
+            parts[block].append(np.concatenate([b.area for b in blocks], axis=1))
     for block in (1, 4):
-        assert np.array_equal(parts[block][0], parts[16][0])
-        assert np.array_equal(parts[block][1], parts[16][1])
+        for a, b in zip(parts[block], parts[16]):
+            assert np.array_equal(a, b)
 
 
 def test_blocks_yield_fresh_arrays():
     """Consumers may keep yielded blocks; later blocks must not overwrite earlier ones."""
     bp = BrownianPaths(n_paths=3, n_noise=1, T=1.0, n_steps=8, seed=1)
-    kept = list(bp.blocks(range(3), 2))
-    ref_dW, ref_I10 = bp.increments()
-    assert np.array_equal(np.concatenate([d for d, _ in kept]), ref_dW)
-    assert np.array_equal(np.concatenate([i for _, i in kept]), ref_I10)
+    kept = [g[1] for g in bp.blocks(range(3), 2, I10=True)]
+    ref = bp.increments()
+    assert np.array_equal(np.concatenate([b.dW for b in kept], axis=1), ref.dW)
+    assert np.array_equal(np.concatenate([b.I10 for b in kept], axis=1), ref.I10)
 
 
 def _draw(seed):
-    return BrownianPaths(n_paths=4, n_noise=1, T=1.0, n_steps=8, seed=seed).increments()
+    inc = BrownianPaths(n_paths=4, n_noise=1, T=1.0, n_steps=8, seed=seed).increments()
+    return inc.dW, inc.I10
 
 
 def test_same_seed_same_numbers():
@@ -234,12 +254,14 @@ def test_block_steps_must_divide():
     bp = BrownianPaths(n_paths=2, n_noise=1, T=1.0, n_steps=16, seed=0)
     with pytest.raises(ValueError, match="`block_steps`"):
         next(bp.blocks(range(2), 3))
+    with pytest.raises(ValueError, match="`block_steps`"):
+        next(bp.blocks(range(2), 4, (8,)))  # a block must hold whole coarse steps
     for bad in (0, -4, 2.0):
         with pytest.raises(ValueError, match="`block_steps`"):
             next(bp.blocks(range(2), bad))
 
 
-@pytest.mark.parametrize("paths", [range(0, 3), range(-1, 2), range(0, 2, 2), [0, 1], range(2, 3)])
+@pytest.mark.parametrize("paths", [range(0, 3), range(-1, 2), range(0, 2, 2), [0, 1], range(2, 3), range(1, 1)])
 def test_paths_out_of_range(paths):
     bp = BrownianPaths(n_paths=2, n_noise=1, T=1.0, n_steps=4, seed=0)
     with pytest.raises(ValueError, match="`paths`"):
@@ -247,12 +269,12 @@ def test_paths_out_of_range(paths):
 
 
 def test_coarsen_factor_must_divide():
-    dW = np.zeros((12, 3, 1))
+    inc = Increments(0.1, np.zeros((3, 12, 1)), np.zeros((3, 12, 1)))
     with pytest.raises(ValueError, match="`factor`"):
-        coarsen(dW, dW, 0.1, 5)
+        inc.coarsen(5)
     for bad in (0, -2, 2.5):
         with pytest.raises(ValueError, match="`factor`"):
-            coarsen(dW, dW, 0.1, bad)
+            inc.coarsen(bad)
 
 
 @pytest.mark.parametrize(
@@ -263,6 +285,8 @@ def test_coarsen_factor_must_divide():
         (dict(T=-1.0), "T"),
         (dict(T=float("nan")), "T"),
         (dict(n_steps=2.0), "n_steps"),
+        (dict(n_noise=2, levy_area="fourier"), "levy_area"),
+        (dict(n_noise=2, n_terms=0), "n_terms"),
     ],
 )
 def test_brownian_constructor_validation(kwargs, name):
@@ -278,41 +302,34 @@ def auv():
     return srkmk.auv_sde(), srkmk.initial_value()
 
 
-def test_solve_independent_of_chunk_paths(auv):
+@pytest.mark.parametrize("solver", [Solver("SRIW1"), Solver("SRIW1", form="ambient")], ids=["srkmk", "ambient"])
+def test_solve_bitwise_independent_of_chunk_paths(auv, solver):
+    """Every path is integrated by the same arithmetic, whatever chunk it is in."""
     sde, y0 = auv
-    out = {c: solve(sde, y0, 0.25, 2**-6, Solver("SRIW1"), n_paths=7, seed=3, chunk_paths=c) for c in (7, 3, 1)}
-    assert out[7].shape == (7, 6) and np.isfinite(out[7]).all()
-    # ≤ 1e-15 absolute: the state is O(1); only batch-size-dependent rounding is allowed.
-    np.testing.assert_allclose(out[3], out[7], rtol=0, atol=1e-15)
-    np.testing.assert_allclose(out[1], out[7], rtol=0, atol=1e-15)
-    # and the paths really differ from each other (the noise is per path)
-    assert np.ptp(out[7][:, 0]) > 1e-6
-
-
-def test_ambient_solve_bitwise_independent_of_chunk_paths(auv):
-    """The ambient form is elementwise over paths, so chunking changes no bit."""
-    sde, y0 = auv
-    solver = Solver("SRIW1", form="ambient")
     out = {c: solve(sde, y0, 0.25, 2**-6, solver, n_paths=7, seed=3, chunk_paths=c) for c in (7, 3, 1)}
+    assert out[7].shape == (7, 6) and np.isfinite(out[7]).all()
     assert np.array_equal(out[3], out[7]) and np.array_equal(out[1], out[7])
+    assert np.ptp(out[7][:, 0]) > 1e-6  # and the paths really differ (the noise is per path)
 
 
-def test_simulate_independent_of_chunk_paths(auv):
+def test_simulate_bitwise_independent_of_chunk_paths_and_workers(auv):
     sde, y0 = auv
     runs = [(Solver("SRIW1"), 16), (Solver("SRI2"), 8), (Solver("EM", form="ambient"), 4)]
+    path = BrownianPaths(7, 1, 0.25, 16, seed=4)
     res = {
-        c: simulate(sde, y0, 0.25, runs, n_paths=7, seed=4, chunk_paths=c, save_trajectory=True)
-        for c in (7, 3, 1)
+        (c, w): simulate(sde, y0, runs, path, chunk_paths=c, workers=w, save_trajectory=True)
+        for c, w in ((7, 1), (3, 1), (1, 1), (3, 2), (2, 2))
     }
     for r, (_, steps) in enumerate(runs):
-        assert res[7][r].shape == (steps + 1, 7, 6)
-        for c in (3, 1):
-            np.testing.assert_allclose(res[c][r], res[7][r], rtol=0, atol=1e-15)  # as above
+        assert res[7, 1][r].shape == (steps + 1, 7, 6)
+        for key in res:
+            assert np.array_equal(res[key][r], res[7, 1][r]), key
 
 
 def test_simulate_runs_share_paths_with_solve(auv):
     """The finest run inside a multi-run simulate equals that run alone (same fine-grid paths)."""
     sde, y0 = auv
-    both = simulate(sde, y0, 0.25, [(Solver("SRIW1"), 16), (Solver("SRIW1"), 64)], n_paths=5, seed=9)
-    fine = simulate(sde, y0, 0.25, [(Solver("SRIW1"), 64)], n_paths=5, seed=9)
-    np.testing.assert_allclose(both[1], fine[0], rtol=0, atol=1e-15)  # same fine grid
+    path = BrownianPaths(5, 1, 0.25, 64, seed=9)
+    both = simulate(sde, y0, [(Solver("SRIW1"), 16), (Solver("SRIW1"), 64)], path)
+    fine = simulate(sde, y0, [(Solver("SRIW1"), 64)], path)
+    assert np.array_equal(both[1], fine[0])

@@ -175,12 +175,13 @@ def test_quadratic_series_derivatives_vs_finite_differences(kind):
     for theta in (0.3, 1.7, 2.6):
         w = with_angle(rng, so3, theta)[None]
         a, h = rng.standard_normal((2, 1, 3))
-        fd1 = (_kernels.so3_psi(kind, w + eps * a, h) - _kernels.so3_psi(kind, w - eps * a, h)) / (2 * eps)
-        np.testing.assert_allclose(_kernels.so3_psi_d1(kind, w, a, h), fd1, atol=1e-8)
+        # each psi kernel returns (values, singular flag)
+        fd1 = (_kernels.so3_psi(kind, w + eps * a, h)[0] - _kernels.so3_psi(kind, w - eps * a, h)[0]) / (2 * eps)
+        np.testing.assert_allclose(_kernels.so3_psi_d1(kind, w, a, h)[0], fd1, atol=1e-8)
         v = np.concatenate([w, rng.standard_normal((1, 3))], axis=1)
         dv, H = rng.standard_normal((2, 1, 6))
-        fd = (_kernels.se3_psi(kind, v + eps * dv, H) - _kernels.se3_psi(kind, v - eps * dv, H)) / (2 * eps)
-        np.testing.assert_allclose(_kernels.se3_psi_d1(kind, v, dv, H), fd, atol=1e-8)
+        fd = (_kernels.se3_psi(kind, v + eps * dv, H)[0] - _kernels.se3_psi(kind, v - eps * dv, H)[0]) / (2 * eps)
+        np.testing.assert_allclose(_kernels.se3_psi_d1(kind, v, dv, H)[0], fd, atol=1e-8)
 
 
 # ---------------------------------------------------------------- dexp / dexpinv

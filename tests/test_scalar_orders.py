@@ -4,7 +4,9 @@ and the argument validation of ``solve``/``Solver``.
 The SDE (Itô)  dX = −a² sin X cos³X dt + a cos²X dW  has X(t) = arctan(a W_t + tan X_0)
 (Itô's formula: with f(w) = arctan(w + c), f' = cos²X and ½ f'' = −sin X cos³X).
 All step sizes run on the same Brownian paths: increments are drawn on a fine grid and
-aggregated exactly with ``coarsen``; the exact solution uses the summed ΔW.
+aggregated exactly (``Increments.coarsen``); the exact solution uses the summed ΔW.
+"SRI2 general" is Rößler's general-noise form of SRI2 (double integrals in the stages), run
+here with m = 1, where it must match the order and accuracy of the scalar-noise form.
 """
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ import numpy as np
 import pytest
 
 import srkmk
-from srkmk import EM, SRI2, SRIW1, BrownianPaths, Solver, bootstrap_orders, coarsen, fit_order, solve, sri_step
+from srkmk import EM, SRI2, SRIW1, BrownianPaths, Solver, bootstrap_orders, fit_order, solve, sri_step
 
 A = 1.0
 X0 = 0.5
@@ -31,27 +33,35 @@ def exact(W_T):
     return np.arctan(A * W_T + np.tan(X0))
 
 
-def path_errors(tableaux, n_paths, levels, fine_level=12, seed=20240601, chunk=500):
+def column(k, x):
+    return diffusion(x)[..., k]
+
+
+def path_errors(tableaux, n_paths, levels, fine_level=12, seed=20240601, chunk=500, general=()):
     """|X_exact(T) − X_h(T)| per path and level, for h = T 2^-ℓ, ℓ in ``levels``.
 
-    Returns {name: ndarray (n_paths, L)}; paths are processed in chunks (memory), every
-    scheme and every level sees the same Brownian paths.
+    Returns {name: ndarray (n_paths, L)} (and {name + " general": ...} for the tableaux in
+    ``general``, run in the general-noise form); paths are processed in chunks (memory),
+    every scheme and every level sees the same Brownian paths.
     """
     bp = BrownianPaths(n_paths=n_paths, n_noise=1, T=T, n_steps=2**fine_level, seed=seed)
-    out = {t.name: np.empty((n_paths, len(levels))) for t in tableaux}
+    runs = [(t, False) for t in tableaux] + [(t, True) for t in general]
+    out = {t.name + (" general" if g else ""): np.empty((n_paths, len(levels))) for t, g in runs}
     for start in range(0, n_paths, chunk):
         paths = range(start, min(start + chunk, n_paths))
-        dW_f, I10_f = bp.increments(paths)
-        x_ref = exact(dW_f.sum(axis=0))  # (paths, 1)
+        fine = bp.increments(paths)
+        x_ref = exact(fine.dW.sum(axis=1))  # (paths, 1)
         for li, level in enumerate(levels):
-            factor = 2 ** (fine_level - level)
-            dW, I10 = coarsen(dW_f, I10_f, bp.h, factor)
-            h = bp.h * factor
-            for t in tableaux:
+            inc = fine.coarsen(2 ** (fine_level - level))
+            I = inc.iterated()
+            for t, g in runs:
                 x = np.full((len(paths), 1), X0)
-                for n in range(dW.shape[0]):
-                    x = sri_step(t, drift, diffusion, x, h, dW[n], I10[n])
-                out[t.name][start:paths.stop, li] = np.abs(x - x_ref)[:, 0]
+                for n in range(inc.steps):
+                    if g:
+                        x = sri_step(t, drift, diffusion, x, inc.h, inc.dW[:, n], I=I[:, n], column=column)
+                    else:
+                        x = sri_step(t, drift, diffusion, x, inc.h, inc.dW[:, n], inc.I10[:, n])
+                out[t.name + (" general" if g else "")][start:paths.stop, li] = np.abs(x - x_ref)[:, 0]
     return out
 
 
@@ -62,7 +72,7 @@ TABLE = [(EM, 0.5), (SRI2, 1.0), (SRIW1, 1.5)]
 
 @pytest.fixture(scope="module")
 def errors_2000():
-    return path_errors([t for t, _ in TABLE], n_paths=2000, levels=LEVELS)
+    return path_errors([t for t, _ in TABLE], n_paths=2000, levels=LEVELS, general=[SRI2])
 
 
 @pytest.mark.parametrize("tableau, order", TABLE, ids=[t.name for t, _ in TABLE])
@@ -81,23 +91,32 @@ def test_strong_order(errors_2000, tableau, order):
     assert abs(slope - order) <= 0.15, f"{tableau.name}: fitted order {slope:.3f}, expected {order}"
 
 
+def test_general_noise_form_of_sri2_matches_the_scalar_form(errors_2000):
+    """With m = 1 the general-noise form of SRI2 keeps order 1 and the scalar form's accuracy.
+    The two differ in where √h and I_(1,1)/√h enter (measured: error ratio 0.96–1.04)."""
+    general, scalar = errors_2000["SRI2 general"], errors_2000["SRI2"]
+    assert abs(fit_order(DT, general.mean(axis=0)) - 1.0) <= 0.15
+    ratio = general.mean(axis=0) / scalar.mean(axis=0)
+    assert np.all((ratio > 0.8) & (ratio < 1.25)), ratio
+
+
 def test_sriw1_needs_the_true_I10():
     """Negative control: SRIW1 fed I10 = (h/2) ΔW (ζ dropped) loses order 1.5, on the same paths
     on which the true I10 gives it. Shows the order test can fail for a wrong random variable."""
     levels = list(range(5, 11))  # finer h: the ζ-term's order-1 error dominates only there
     dt = np.array([T * 2.0**-level for level in levels])
     bp = BrownianPaths(n_paths=1000, n_noise=1, T=T, n_steps=2**10, seed=5)
-    dW_f, I10_f = bp.increments()
-    x_ref = exact(dW_f.sum(axis=0))
+    fine = bp.increments()
+    x_ref = exact(fine.dW.sum(axis=1))
     wrong, right = [], []
     for level in levels:
-        dW, I10 = coarsen(dW_f, I10_f, bp.h, 2 ** (10 - level))
-        h = T * 2.0**-level
+        inc = fine.coarsen(2 ** (10 - level))
+        h, dW, I10 = inc.h, inc.dW, inc.I10
         x = np.full((1000, 1), X0)
         y = x.copy()
-        for n in range(dW.shape[0]):
-            x = sri_step(SRIW1, drift, diffusion, x, h, dW[n], 0.5 * h * dW[n])
-            y = sri_step(SRIW1, drift, diffusion, y, h, dW[n], I10[n])
+        for n in range(inc.steps):
+            x = sri_step(SRIW1, drift, diffusion, x, h, dW[:, n], 0.5 * h * dW[:, n])
+            y = sri_step(SRIW1, drift, diffusion, y, h, dW[:, n], I10[:, n])
         wrong.append(np.abs(x - x_ref)[:, 0])
         right.append(np.abs(y - x_ref)[:, 0])
     wrong, right = np.array(wrong).T, np.array(right).T
@@ -237,7 +256,7 @@ def test_solve_accepts_per_path_y0(auv):
 
 def test_solve_rejects_non_solver(auv):
     sde, y0 = auv
-    with pytest.raises(ValueError, match="`solver`"):
+    with pytest.raises(TypeError, match="`solver`"):
         solve(sde, y0, 1.0, 0.25, "SRIW1")
 
 
@@ -252,19 +271,19 @@ def two_noise_sde():
     return sde
 
 
-@pytest.mark.parametrize("scheme", ["SRIW1", "SRI2"])
 @pytest.mark.parametrize("form", ["srkmk", "ambient"])
-def test_scalar_schemes_reject_two_noises(two_noise_sde, scheme, form):
+def test_sriw1_rejects_two_noises(two_noise_sde, form):
     y0 = srkmk.initial_value()
-    with pytest.raises(ValueError, match=rf"scheme '{scheme}'.*scalar noise"):
-        solve(two_noise_sde, y0, 0.25, 2**-4, Solver(scheme, form=form), n_paths=2)
+    with pytest.raises(ValueError, match=r"scheme 'SRIW1'.*scalar noise.*Use 'SRI2'"):
+        solve(two_noise_sde, y0, 0.25, 2**-4, Solver("SRIW1", form=form), n_paths=2)
 
 
-def test_em_runs_with_two_noises(two_noise_sde):
+@pytest.mark.parametrize("scheme", ["EM", "SRI2"])
+def test_general_schemes_run_with_two_noises(two_noise_sde, scheme):
     y0 = srkmk.initial_value()
-    out = solve(two_noise_sde, y0, 0.25, 2**-4, Solver("EM"), n_paths=3, seed=0)
+    out = solve(two_noise_sde, y0, 0.25, 2**-4, Solver(scheme), n_paths=3, seed=0)
     assert out.shape == (3, 6) and np.isfinite(out).all()
-    # SRKMK keeps the Casimirs to rounding (MATH §8), also with two noises.
+    # SRKMK keeps the Casimirs to rounding, also with two noises.
     c1, c2 = srkmk.casimirs(out)
     # 1e-12: 4 steps of group actions on O(1) states; exact invariance up to rounding.
     np.testing.assert_allclose(c1, 2.0, rtol=0, atol=1e-12)

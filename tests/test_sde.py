@@ -178,11 +178,12 @@ def _fd_directional(fun, x, v, s=1e-4):
 
 
 def _check_ito_correction(sde, y0, omega, q, k=0):
-    corr = sde.lie_algebra_sde(y0, q, True)
-    plain = sde.lie_algebra_sde(y0, q, False)
-    g = corr.diffusion(omega)[..., k]
-    Dg_g = _fd_directional(lambda o: corr.diffusion(o)[..., k], omega, g)
-    diff = corr.drift(omega) - plain.drift(omega)
+    corr = sde.lie_algebra_sde(q, True)
+    plain = sde.lie_algebra_sde(q, False)
+    g = corr.diffusion(omega, y0)[..., k]
+    Dg_g = _fd_directional(lambda o: corr.diffusion(o, y0)[..., k], omega, g)
+    np.testing.assert_array_equal(corr.column(k, omega, y0), g)
+    diff = corr.drift(omega, y0) - plain.drift(omega, y0)
     return diff, 0.5 * Dg_g
 
 
@@ -207,8 +208,8 @@ def test_ito_correction_q_dependence_is_real(auv):
     rng = np.random.default_rng(11)
     y0 = _states(8, 4)
     omega = 0.4 * rng.standard_normal((4, 6))
-    a = sde.lie_algebra_sde(y0, 0, True).drift(omega)
-    b = sde.lie_algebra_sde(y0, None, True).drift(omega)
+    a = sde.lie_algebra_sde(0, True).drift(omega, y0)
+    b = sde.lie_algebra_sde(None, True).drift(omega, y0)
     assert relerr(a, b) > 1e-3
 
 
@@ -217,14 +218,14 @@ def test_ito_correction_at_zero_auv(auv, q):
     sde, (s0, s1) = auv
     y0 = _states(9, 5)
     zero = np.zeros((5, 6))
-    corr = sde.lie_algebra_sde(y0, q, True)
-    plain = sde.lie_algebra_sde(y0, q, False)
-    diff = corr.drift(zero) - plain.drift(zero)
+    corr = sde.lie_algebra_sde(q, True)
+    plain = sde.lie_algebra_sde(q, False)
+    diff = corr.drift(zero, y0) - plain.drift(zero, y0)
     # ½ Df_1(y0)[F_1(y0)] with f_1 = −s1·y linear: −½ s1 F_1(y0)
     expected = -0.5 * s1 * kirchhoff_field(y0, s1)
     assert relerr(diff, expected) <= 1e-14
     # and the uncorrected drift at 0 is f_0(y0) = −s0 y0
-    assert relerr(plain.drift(zero), -s0 * y0) <= 1e-15
+    assert relerr(plain.drift(zero, y0), -s0 * y0) <= 1e-15
 
 
 @pytest.mark.parametrize("q", [None, 0, 2])
@@ -232,14 +233,14 @@ def test_ito_correction_at_zero_auv(auv, q):
 def test_at_zero_matches_drift_and_diffusion_at_zero(auv, q, ito):
     sde, _ = auv
     y0 = _states(12, 5)
-    lie = sde.lie_algebra_sde(y0, q, ito)
-    a0, b0 = lie.at_zero()
-    a, b = lie.drift(np.zeros((5, 6))), lie.diffusion(np.zeros((5, 6)))
+    lie = sde.lie_algebra_sde(q, ito)
+    a0, b0 = lie.at_zero(y0)
+    a, b = lie.drift(np.zeros((5, 6)), y0), lie.diffusion(np.zeros((5, 6)), y0)
     assert b0.shape == b.shape == (5, 6, 1)
     assert relerr(a0, a) <= 1e-14
     assert relerr(b0, b) <= 1e-15
-    assert relerr(lie.drift(np.zeros((5, 6))), a) == 0
-    assert relerr(lie.diffusion(np.zeros((5, 6))), b) == 0
+    assert relerr(lie.drift(np.zeros((5, 6)), y0), a) == 0
+    assert relerr(lie.diffusion(np.zeros((5, 6)), y0), b) == 0
 
 
 # A nonlinear SDE on SO(3): f_1 depends nonlinearly on Y, so Df_1 ≠ f_1 and the dexp part
@@ -279,7 +280,7 @@ def test_ito_correction_nonlinear_so3(q):
     assert relerr(diff, expected) <= 1e-7  # as for the AUV
     # at Ω = 0: ½ Df_1(Y0)[F_1(Y0)] with F_1(Y) = hat(f_1(Y)) Y
     zero = np.zeros((6, 3))
-    d0 = sde.lie_algebra_sde(Y0, q, True).drift(zero) - sde.lie_algebra_sde(Y0, q, False).drift(zero)
+    d0 = sde.lie_algebra_sde(q, True).drift(zero, Y0) - sde.lie_algebra_sde(q, False).drift(zero, Y0)
     F1 = so3.hat(_f1_so3(Y0)) @ Y0
     assert relerr(d0, 0.5 * _f1_so3_jvp(Y0, F1)) <= 1e-14
 
@@ -309,8 +310,8 @@ def test_numerical_jvp_fallback_matches_exact(auv, q):
     y0 = _states(16, 6)
     omega = 0.4 * rng.standard_normal((6, 6))
     for o in (omega, np.zeros_like(omega)):
-        a = exact.lie_algebra_sde(y0, q, True).drift(o)
-        b = numeric.lie_algebra_sde(y0, q, True).drift(o)
+        a = exact.lie_algebra_sde(q, True).drift(o, y0)
+        b = numeric.lie_algebra_sde(q, True).drift(o, y0)
         # the fallback is accurate to ~eps^(2/3) on the correction term (see above);
         # 1e-8 relative on the whole drift is the brief's bound.
         assert relerr(b, a) <= 1e-8
@@ -323,19 +324,19 @@ def test_nonlinear_fallback_matches_exact_jvp():
     rng = np.random.default_rng(17)
     Y0 = expm(so3.hat(rng.standard_normal((5, 3))))
     omega = 0.5 * rng.standard_normal((5, 3))
-    a = _so3_sde(True).lie_algebra_sde(Y0, None, True).drift(omega)
-    b = _so3_sde(False).lie_algebra_sde(Y0, None, True).drift(omega)
+    a = _so3_sde(True).lie_algebra_sde(None, True).drift(omega, Y0)
+    b = _so3_sde(False).lie_algebra_sde(None, True).drift(omega, Y0)
     assert relerr(b, a) <= 1e-8
 
 
 def test_manifold_sde_validation():
     action = se3_dual()
     f = lambda y: -y  # noqa: E731
-    with pytest.raises(ValueError, match="f"):
+    with pytest.raises(TypeError, match="f"):
         ManifoldSDE(action, f, f)  # a bare callable, not a sequence
-    with pytest.raises(ValueError, match="f"):
+    with pytest.raises(TypeError, match="f"):
         ManifoldSDE(action, f, [])
-    with pytest.raises(ValueError, match="f_jvp"):
+    with pytest.raises(TypeError, match="f_jvp"):
         ManifoldSDE(action, f, [f], f_jvp=[f, f])
     sde = ManifoldSDE(action, f, [f, f])
     assert sde.n_noise == 2 and sde.state_shape == (6,)
@@ -369,5 +370,5 @@ def test_manifold_sde_rejects_bad_input(kwargs, match):
 
     base = sk.auv_sde()
     args = {"action": base.action, "f0": base.f0, "f": base.f, "f_jvp": base.f_jvp, **kwargs}
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(TypeError, match=match):
         sk.ManifoldSDE(**args)

@@ -110,19 +110,19 @@ def test_shapes_and_strict_lower_triangularity(t):
 
 
 @pytest.mark.parametrize(
-    "t, order, noise, rvs, stages",
+    "t, order, noise, needs_I10, needs_iterated, stages",
     [
-        (EM, 0.5, "general", ("dW",), 1),
-        (SRI2, 1.0, "scalar", ("dW",), 3),
-        (SRIW1, 1.5, "scalar", ("dW", "I10"), 4),
+        (EM, 0.5, "general", False, False, 1),
+        (SRI2, 1.0, "general", False, True, 3),
+        (SRIW1, 1.5, "scalar", True, True, 4),
     ],
     ids=IDS,
 )
-def test_metadata(t, order, noise, rvs, stages):
+def test_metadata(t, order, noise, needs_I10, needs_iterated, stages):
     assert t.strong_order == order
     assert t.noise == noise
     assert isinstance(t.citation, str) and t.citation.strip()
-    assert tuple(t.random_variables) == rvs
+    assert t.needs_I10 == needs_I10 and t.needs_iterated == needs_iterated
     assert t.stages == stages
 
 
@@ -231,6 +231,48 @@ def test_any_single_perturbation_of_sriw1_breaks_a_condition(key, index):
     assert failed(bad, ORDER_15), f"perturbing {key}{index} left all 25 conditions satisfied"
 
 
+# --------------------------------------------------------------------------- general noise (m > 1)
+def general_conditions(t: SRITableau) -> dict[str, tuple[Fr, Fr]]:
+    """Strong order 1 for the general-noise form (module docstring of srkmk.tableaux):
+    b^k(H^(k)_i) expanded to second order in the stage increments."""
+    A1, B1 = frac_mat(t.A1), frac_mat(t.B1)
+    a, b1, b2 = frac_vec(t.alpha), frac_vec(t.beta1), frac_vec(t.beta2)
+    e = [Fr(1)] * t.stages
+    A1e, B1e = matvec(A1, e), matvec(B1, e)
+    return {
+        "alpha.e = 1": (dot(a, e), Fr(1)),
+        "beta1.e = 1": (dot(b1, e), Fr(1)),
+        "beta2.e = 0": (dot(b2, e), Fr(0)),            # no O(√h) bias
+        "beta1.B1e = 0": (dot(b1, B1e), Fr(0)),        # no ΔW_k I_(l,k)/√h term
+        "beta2.B1e = 1": (dot(b2, B1e), Fr(1)),        # the Milstein term Σ (b^k)' b^l I_(l,k)
+        "beta2.A1e = 0": (dot(b2, A1e), Fr(0)),        # no O(h^{3/2}) mean error
+        "beta2.(B1e)^2 = 0": (dot(b2, sq(B1e)), Fr(0)),
+        "beta2.B1(B1e) = 0": (dot(b2, matvec(B1, B1e)), Fr(0)),
+    }
+
+
+def general_failed(t: SRITableau) -> list[str]:
+    return [k for k, (value, required) in general_conditions(t).items() if value != required]
+
+
+def test_sri2_general_noise_conditions():
+    assert general_failed(SRI2) == []
+
+
+def test_em_fails_general_order_one():
+    assert general_failed(EM) == ["beta2.B1e = 1"]
+
+
+@pytest.mark.parametrize("key, index", [(k, i) for k, i in
+                                        ((key, tuple(int(j) for j in index))
+                                         for key in ("A1", "B1", "alpha", "beta1", "beta2")
+                                         for index in zip(*np.nonzero(getattr(SRI2, key))))],
+                         ids=lambda v: str(v))
+def test_any_perturbation_of_sri2_breaks_a_general_condition(key, index):
+    bad = _perturbed(SRI2, key, index)
+    assert general_failed(bad), f"perturbing {key}{index} left the general-noise conditions satisfied"
+
+
 # --------------------------------------------------------------------------- errors
 def test_get_scheme_unknown_name():
     with pytest.raises(ValueError, match="`scheme`") as info:
@@ -240,13 +282,31 @@ def test_get_scheme_unknown_name():
         assert name in msg
 
 
-@pytest.mark.parametrize("t", [SRIW1, SRI2], ids=["SRIW1", "SRI2"])
-def test_scalar_schemes_reject_two_noises(t):
-    with pytest.raises(ValueError, match=rf"{t.name}.*scalar noise"):
-        t.check_noise(2)
-    t.check_noise(1)
+def test_sriw1_rejects_several_noises_and_says_why():
+    with pytest.raises(ValueError, match=r"SRIW1.*scalar noise.*I_\(k,0\).*SRI2"):
+        SRIW1.check_noise(2)
+    SRIW1.check_noise(1)
 
 
-def test_em_accepts_many_noises():
-    EM.check_noise(1)
-    EM.check_noise(3)
+@pytest.mark.parametrize("t", [EM, SRI2], ids=["EM", "SRI2"])
+def test_general_schemes_accept_many_noises(t):
+    for m in (1, 2, 3, 6):
+        t.check_noise(m)
+
+
+@pytest.mark.parametrize(
+    "change, name",
+    [
+        (dict(A0=np.ones((3, 3))), "A0"),           # not strictly lower triangular
+        (dict(B1=np.zeros((2, 2))), "B1"),          # wrong size
+        (dict(beta2=np.zeros(4)), "beta2"),
+        (dict(alpha=[0.5, 0.5, np.nan]), "alpha"),  # not finite
+        (dict(beta1=["a", 0, 0]), "beta1"),         # not numbers
+        (dict(noise="diagonal"), "noise"),
+        (dict(B0=np.tril(np.ones((3, 3)), -1)), "B0"),  # B0 needs I_(k,0): not a general-noise scheme
+    ],
+)
+def test_invalid_tableau_raises_value_error(change, name):
+    """Validation raises ValueError (not assert), so it also holds under python -O."""
+    with pytest.raises(ValueError, match=name):
+        replace(SRI2, **change)

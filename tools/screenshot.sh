@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
-# Take a screenshot of a local HTML page with headless Chromium (no network needed).
+# Screenshot a local HTML page with headless Chromium, with networking disabled, so the
+# picture shows what an offline reader sees (the book serves MathJax from its own _static/).
 #
 # Usage: tools/screenshot.sh PATH/TO/page.html OUT.png [WIDTH,HEIGHT]   (default 1280,2000)
 # Example: tools/screenshot.sh _build/html/book/intro.html /tmp/intro.png
 #
-# The built book loads MathJax from a CDN. Offline, formulas would show as raw TeX. If a local
-# MathJax 2 is installed (Debian: apt-get install libjs-mathjax fonts-mathjax), the page is
-# screenshotted from a temporary copy next to the original whose MathJax <script> points at the
-# local copy instead. The original page is never modified. Set SCREENSHOT_NO_LOCAL_MATHJAX=1 to
-# skip this.
+# Chromium runs in a new network namespace (`unshare -n`, or `unshare -rn` when not root)
+# that has no interface but a downed loopback. Where namespaces are not available, it falls
+# back to Chromium's own switches: every host name but localhost fails to resolve, and every
+# request to a non-loopback address (IP literals too) goes to a proxy on a closed local port.
+# The page itself is never modified.
+# Needs Chromium (Debian: apt-get install -y chromium).
 set -euo pipefail
 if [ "$#" -lt 2 ]; then
     echo "usage: $0 PAGE.html OUT.png [WIDTH,HEIGHT (default 1280,2000)]" >&2
@@ -18,31 +20,28 @@ page=$(realpath "$1")
 out=$(realpath -m "$2")
 size=${3:-1280,2000}
 [ -f "$page" ] || { echo "no such file: $page" >&2; exit 1; }
+command -v chromium >/dev/null || { echo "chromium not found (apt-get install -y chromium)" >&2; exit 1; }
 
 profile=$(mktemp -d)
-target=$page
-tmp_page=""
-cleanup() { rm -rf "$profile"; [ -n "$tmp_page" ] && rm -f "$tmp_page"; return 0; }
-trap cleanup EXIT
+trap 'rm -rf "$profile"' EXIT
+rm -f "$out"
 
-local_mj=/usr/share/javascript/mathjax/MathJax.js
-if [ -z "${SCREENSHOT_NO_LOCAL_MATHJAX:-}" ] && [ -f "$local_mj" ] \
-        && grep -q 'cdn.jsdelivr.net/npm/mathjax' "$page"; then
-    tmp_page=$(mktemp -p "$(dirname "$page")" .screenshot-XXXXXX.html)
-    # MathJax 2 ignores the page's v3 options; the theme marks sections "tex2jax_ignore",
-    # so tell MathJax 2 to process elements of class "math" (what Sphinx emits). Its default
-    # delimiters \(..\) and \[..\] are the ones Sphinx writes.
-    mj2_config='window.MathJax = {tex2jax: {processClass: "math|output_area|tex2jax_process|mathjax_process", ignoreClass: "tex2jax_ignore|mathjax_ignore"}, TeX: {extensions: ["AMSmath.js","AMSsymbols.js"]}}'
-    sed -E -e "s#<script>window\.MathJax = [^<]*</script>#<script>${mj2_config}</script>#" \
-           -e "s#<script[^>]*src=\"https://cdn\.jsdelivr\.net/npm/mathjax[^\"]*\"[^>]*>#<script src=\"file://$local_mj?config=TeX-AMS_CHTML\">#" \
-        "$page" > "$tmp_page"
-    target=$tmp_page
+offline=()
+if unshare -n true 2>/dev/null; then
+    offline=(unshare -n)
+elif unshare -rn true 2>/dev/null; then
+    offline=(unshare -rn)
+else
+    echo "note: no network namespace available; blocking the network with Chromium switches only" >&2
 fi
 
-chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+"${offline[@]}" chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
     --disable-background-networking --disable-component-update --disable-sync \
+    --disable-domain-reliability --no-pings \
+    --host-resolver-rules="MAP * ~NOTFOUND, EXCLUDE localhost" \
+    --proxy-server="http://127.0.0.1:9" \
     --user-data-dir="$profile" --window-size="$size" \
     --allow-file-access-from-files --virtual-time-budget=15000 \
-    --screenshot="$out" "file://$target" 2>/dev/null
-[ -s "$out" ] || { echo "screenshot failed: $out" >&2; exit 1; }
+    --screenshot="$out" "file://$page" 2>"$profile/chromium.log" || true
+[ -s "$out" ] || { tail -20 "$profile/chromium.log" >&2; echo "screenshot failed: $out" >&2; exit 1; }
 echo "$out"

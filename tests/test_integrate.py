@@ -1,6 +1,6 @@
-"""Tests for the SRKMK step (Algorithm 3.1) and the driver on the manifolds of Sec. 2.4:
-exactness for commuting constant generators on SO(3), reduction to plain SRK on Rⁿ, and
-isospectrality on Sym(n)."""
+"""Tests for srkmk.integrate: the SRKMK step (Algorithm 3.1) and the driver on the manifolds
+of Sec. 2.4: exactness for commuting constant generators on SO(3), reduction to plain SRK
+on Rⁿ, and isospectrality on Sym(n)."""
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -38,9 +38,9 @@ def test_so3_commuting_constant_generators_exact(scheme, q):
     rng = np.random.default_rng(0)
     y0 = expm(so3.hat(rng.standard_normal(3)))
     sde = _constant_sde()
-    (yT,) = simulate(sde, y0, T, [(Solver(scheme, q=q), n_steps)], n_paths=n_paths, seed=seed)
-    dW, _ = BrownianPaths(n_paths, 1, T, n_steps, seed).increments()
-    W_T = dW.sum(axis=0)  # (paths, 1)
+    path = BrownianPaths(n_paths, 1, T, n_steps, seed)
+    (yT,) = simulate(sde, y0, [(Solver(scheme, q=q), n_steps)], path)
+    W_T = path.increments().dW.sum(axis=1)  # (paths, 1)
     exact = expm(so3.hat(ALPHA * T * AXIS + BETA * W_T * AXIS)) @ y0
     # All brackets vanish, so each step is exactly exp(α n h + β n ΔW) (the SRI weights sum
     # to 1 for a, to 1 for ΔW and to 0 for the other noise terms): only rounding of 32
@@ -56,9 +56,9 @@ def test_so3_exactness_is_not_trivial():
     T, n_steps, n_paths, seed = 1.0, 2**5, 3, 42
     rng = np.random.default_rng(0)
     y0 = expm(so3.hat(rng.standard_normal(3)))
-    (yT,) = simulate(_constant_sde(), y0, T, [(Solver("SRI2", form="ambient"), n_steps)], n_paths=n_paths, seed=seed)
-    dW, _ = BrownianPaths(n_paths, 1, T, n_steps, seed).increments()
-    exact = expm(so3.hat(ALPHA * T * AXIS + BETA * dW.sum(axis=0) * AXIS)) @ y0
+    path = BrownianPaths(n_paths, 1, T, n_steps, seed)
+    (yT,) = simulate(_constant_sde(), y0, [(Solver("SRI2", form="ambient"), n_steps)], path)
+    exact = expm(so3.hat(ALPHA * T * AXIS + BETA * path.increments().dW.sum(axis=1) * AXIS)) @ y0
     # order-1 scheme at h = 2^-5: error ~h ~ 1e-2 to 1e-3, far above rounding
     assert np.abs(yT - exact).max() > 1e-6
 
@@ -106,7 +106,7 @@ def test_rn_srkmk_equals_ambient_srk(scheme, q, with_jvp):
     sde = ManifoldSDE(translation(3), _rn_f0, [_rn_f1], f_jvp=[_rn_f1_jvp] if with_jvp else None)
     y0 = np.array([0.3, -0.8, 1.1])
     runs = [(Solver(scheme, q=q), 2**6), (Solver(scheme, form="ambient"), 2**6)]
-    a, b = simulate(sde, y0, 1.0, runs, n_paths=8, seed=3, save_trajectory=True)
+    a, b = simulate(sde, y0, runs, BrownianPaths(8, 1, 1.0, 2**6, seed=3), save_trajectory=True)
     # Same arithmetic up to association (0 + Ω then y + Ω, vs y + ...); per-step rounding
     # differences ~eps are propagated by a Lipschitz-O(1) flow over T = 1: 1e-13 relative
     # (measured ~1.5e-15). A missing Itô correction would differ by O(h) ~ 1e-2.
@@ -117,19 +117,20 @@ def test_rn_srkmk_equals_ambient_srk(scheme, q, with_jvp):
     assert relerr(a, b) <= (1e-13 if with_jvp else 1e-11)
 
 
-def test_rn_two_noises_em():
-    """EM handles m = 2 noises; SRKMK on translation still equals the ambient form."""
+@pytest.mark.parametrize("scheme", ["EM", "SRI2"])
+def test_rn_two_noises(scheme):
+    """EM and SRI2 handle m = 2 noises; SRKMK on translation still equals the ambient form."""
     sde = ManifoldSDE(translation(3), _rn_f0, [_rn_f1, _rn_f2])
     y0 = np.array([0.3, -0.8, 1.1])
-    a, b = simulate(sde, y0, 1.0, [(Solver("EM"), 64), (Solver("EM", form="ambient"), 64)], n_paths=8, seed=4)
+    runs = [(Solver(scheme), 64), (Solver(scheme, form="ambient"), 64)]
+    a, b = simulate(sde, y0, runs, BrownianPaths(8, 2, 1.0, 64, seed=4))
     assert relerr(a, b) <= 1e-11  # no f_jvp: finite differences, as above
 
 
-def test_scalar_noise_schemes_reject_two_noises():
+def test_sriw1_rejects_two_noises():
     sde = ManifoldSDE(translation(3), _rn_f0, [_rn_f1, _rn_f2])
-    for scheme in ("SRI2", "SRIW1"):
-        with pytest.raises(ValueError):
-            simulate(sde, np.zeros(3), 1.0, [(Solver(scheme), 4)], n_paths=2, seed=0)
+    with pytest.raises(ValueError, match="scalar noise"):
+        simulate(sde, np.zeros(3), [(Solver("SRIW1"), 4)], BrownianPaths(2, 2, 1.0, 4))
 
 
 # --- Sym(n): isospectral flow with nonlinear so(n)-valued generators (MATH §9.3) ---------------
@@ -167,7 +168,7 @@ def sym_runs():
     Y0 = rng.standard_normal((3, N, N))
     Y0 = 0.5 * (Y0 + np.swapaxes(Y0, -1, -2))
     runs = [(Solver(s), 2**6) for s in SCHEMES] + [(Solver("SRI2", form="ambient"), 2**6)]
-    trajs = simulate(_sym_sde(), Y0, 1.0, runs, n_paths=3, seed=9, save_trajectory=True)
+    trajs = simulate(_sym_sde(), Y0, runs, BrownianPaths(3, 1, 1.0, 2**6, seed=9), save_trajectory=True)
     return dict(zip(SCHEMES + ["ambient"], trajs))
 
 
@@ -189,7 +190,7 @@ def test_sym_ambient_srk_does_not_preserve_eigenvalues(sym_runs):
 
 def test_sym_closed_form_unavailable_for_so_n():
     with pytest.raises(ValueError, match="closed"):
-        simulate(_sym_sde(), np.eye(N), 1.0, [(Solver("SRI2", q=None), 4)], n_paths=1, seed=0)
+        simulate(_sym_sde(), np.eye(N), [(Solver("SRI2", q=None), 4)], BrownianPaths(1, 1, 1.0, 4))
 
 
 # --- Driver properties ------------------------------------------------------------------------
@@ -199,8 +200,9 @@ def test_results_do_not_depend_on_chunking():
     sde = ManifoldSDE(translation(3), _rn_f0, [_rn_f1], f_jvp=[_rn_f1_jvp])
     y0 = np.array([0.3, -0.8, 1.1])
     runs = [(Solver("SRIW1"), 16), (Solver("SRIW1"), 64)]
-    a = simulate(sde, y0, 1.0, runs, n_paths=7, seed=1, chunk_paths=7)
-    b = simulate(sde, y0, 1.0, runs, n_paths=7, seed=1, chunk_paths=3)
+    path = BrownianPaths(7, 1, 1.0, 64, seed=1)
+    a = simulate(sde, y0, runs, path, chunk_paths=7)
+    b = simulate(sde, y0, runs, path, chunk_paths=3, workers=2)
     for x, y in zip(a, b):
         assert np.array_equal(x, y)
 
@@ -209,5 +211,5 @@ def test_solve_matches_simulate():
     sde = ManifoldSDE(translation(3), _rn_f0, [_rn_f1], f_jvp=[_rn_f1_jvp])
     y0 = np.array([0.3, -0.8, 1.1])
     a = srkmk.solve(sde, y0, 1.0, 2.0**-5, Solver("SRI2"), n_paths=4, seed=2)
-    (b,) = simulate(sde, y0, 1.0, [(Solver("SRI2"), 32)], n_paths=4, seed=2)
+    (b,) = simulate(sde, y0, [(Solver("SRI2"), 32)], BrownianPaths(4, 1, 1.0, 32, seed=2))
     assert np.array_equal(a, b)

@@ -1,0 +1,112 @@
+"""The one door to numba: every compiled kernel in srkmk is declared through this module.
+
+* :data:`AVAILABLE` is False when numba is missing or ``SRKMK_DISABLE_JIT=1`` is set; then
+  :func:`jit` and :func:`inline` return the plain Python function, the kernels run as
+  (slow) Python loops, and the integrator uses its vectorised numpy path throughout.
+* Compiled kernels are cached on disk (numba ``cache=True``, in ``srkmk/__pycache__``).
+  numba checks only the source file of the function it loads, not the files its callees
+  live in, so a stale kernel could survive an edit of another kernel module. The stamp
+  below hashes all kernel sources and drops the whole cache when any of them changes.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+_DISABLED = os.environ.get("SRKMK_DISABLE_JIT", "").strip() not in ("", "0")
+
+try:
+    if _DISABLED:
+        raise ImportError("disabled by SRKMK_DISABLE_JIT")
+    import numba as _numba
+except ImportError:
+    _numba = None
+
+#: Whether kernels are compiled (numba importable and not disabled).
+AVAILABLE = _numba is not None
+
+# Fused multiply-add and reassociation let LLVM pipeline the row loops (about 1.5x faster).
+# Every path runs the same compiled code, so results stay independent of chunking; they
+# differ from strict IEEE evaluation by a few ulp (tests/test_lie.py and test_fused.py).
+_FASTMATH = {"contract", "reassoc", "nsz"}
+_PACKAGE = Path(__file__).resolve().parent
+_KERNEL_SOURCES = ("_jit.py", "_series.py", "_kernels.py", "_fused.py")
+
+
+def _refresh_cache() -> None:
+    """Drop srkmk's numba cache files if any kernel source changed since they were written."""
+    digest = hashlib.sha256()
+    for name in _KERNEL_SOURCES:
+        path = _PACKAGE / name
+        if path.exists():
+            digest.update(path.read_bytes())
+    cache = _PACKAGE / "__pycache__"
+    stamp = cache / "srkmk-kernels.stamp"
+    try:
+        if stamp.exists() and stamp.read_text() == digest.hexdigest():
+            return
+        if cache.is_dir():
+            for entry in cache.iterdir():
+                if entry.suffix in (".nbi", ".nbc"):
+                    entry.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:  # a read-only install: numba then caches elsewhere, and sources cannot change
+        pass
+
+
+if AVAILABLE:
+    _refresh_cache()
+
+
+def jit(fn=None, *, cache: bool = True, refcount: bool = True):
+    """Compile a kernel: ``nogil`` (threads run kernels in parallel) and cached on disk.
+
+    ``cache=False`` is for functions that receive other compiled functions as arguments
+    (numba cannot reuse their cache entries across processes). ``refcount=False`` compiles
+    without numba's reference counting of arrays: the kernel may then not allocate, but its
+    hot loop is free of the atomic increments that every array passed to a helper costs
+    (about half the time of a fused step, and contention between threads).
+    """
+    if fn is None:
+        return lambda f: jit(f, cache=cache, refcount=refcount)
+    if not AVAILABLE:
+        return fn
+    return _numba.njit(cache=cache, nogil=True, fastmath=_FASTMATH, _nrt=refcount)(fn)
+
+
+def helper(fn):
+    """Compile a small helper on scalars and tuples (LLVM inlines it into its callers)."""
+    if not AVAILABLE:
+        return fn
+    return _numba.njit(cache=True, fastmath=_FASTMATH)(fn)
+
+
+def inline(fn):
+    """Compile a helper that numba inlines into its callers: for helpers on arrays, and for
+    those that take other compiled functions as arguments (their callers stay cacheable)."""
+    if not AVAILABLE:
+        return fn
+    return _numba.njit(inline="always", fastmath=_FASTMATH)(fn)
+
+
+def _identity(value):
+    return value
+
+
+#: ``literally(x)`` in a kernel makes numba compile one specialisation per value of the
+#: argument x and prune the branches that do not apply; a no-op without numba.
+literally = _numba.literally if AVAILABLE else _identity
+
+
+def is_compiled(fn) -> bool:
+    """Whether ``fn`` is a numba-compiled function (a dispatcher)."""
+    return AVAILABLE and isinstance(fn, _numba.core.registry.CPUDispatcher)
+
+
+def compile_rows(fn):
+    """``fn`` as a compiled row function: compiled as is if it is not already (no disk cache)."""
+    if fn is None or not AVAILABLE or is_compiled(fn):
+        return fn
+    return _numba.njit(nogil=True, fastmath=_FASTMATH)(fn)
