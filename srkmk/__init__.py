@@ -16,7 +16,7 @@ The flat public namespace; see the modules for details:
 from .actions import Action, isospectral, left_multiplication, rotation, se3_dual, translation
 from .brownian import BrownianPaths, Increments
 from .convergence import ConvergenceStudy, SchemeConvergence, bootstrap_orders, fit_order, strong_convergence
-from .integrate import DEFAULT_Q, Solver, Stepper, TableauPlan, simulate, solve, sri_step
+from .integrate import DEFAULT_Q, DEFAULT_Q_SEVERAL_NOISES, Solver, Stepper, TableauPlan, simulate, solve, sri_step
 from .levy import LEVY_AREA_METHODS, iterated_integrals, mr_areas, mr_terms
 from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dexpinv, dexpinv_derivative,
                   dexpinv_operator, gl, se3, so, so3)
@@ -30,7 +30,7 @@ __all__ = [
     "Action", "isospectral", "left_multiplication", "rotation", "se3_dual", "translation",
     "BrownianPaths", "Increments",
     "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order", "strong_convergence",
-    "DEFAULT_Q", "Solver", "Stepper", "TableauPlan", "simulate", "solve", "sri_step",
+    "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "Solver", "Stepper", "TableauPlan", "simulate", "solve", "sri_step",
     "LEVY_AREA_METHODS", "iterated_integrals", "mr_areas", "mr_terms",
     "DexpinvOperator", "LieAlgebra", "abelian", "ad", "bernoulli", "dexp", "dexpinv", "dexpinv_derivative",
     "dexpinv_operator", "gl", "se3", "so", "so3",

@@ -165,7 +165,7 @@ def strong_convergence(
         boot = bootstrap_orders(dt, path_errors, n_bootstrap)
         results[label] = SchemeConvergence(
             label=label,
-            q=solver.truncation if solver.form == "srkmk" else None,
+            q=solver.truncation_for(sde.n_noise) if solver.form == "srkmk" else None,
             dt=dt.tolist(),
             errors=errors.tolist(),
             errors_se=(path_errors.std(axis=0, ddof=1) / np.sqrt(n_paths)).tolist(),

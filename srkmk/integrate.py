@@ -26,9 +26,15 @@ from .brownian import BrownianPaths, Increments
 from .sde import ManifoldSDE
 from .tableaux import SRITableau, get_scheme
 
-#: Default dexp⁻¹ truncation index per scheme, chosen from measurement (the truncation
-#: chapter): q = 0 keeps orders 0.5 and 1, but order 1.5 needs q = 2, not the paper's q = 1.
+#: Default dexp⁻¹ truncation index per scheme for one noise, chosen from measurement (the
+#: truncation chapter): q = 0 keeps orders 0.5 and 1, but order 1.5 needs q = 2, not the
+#: paper's q = 1.
 DEFAULT_Q = {"EM": 0, "SRI2": 0, "SRIW1": 2}
+
+#: The same for m > 1 noises (the several-noises chapter): with q = 0, gSRK1 drops the term
+#: Σ_{k<l} [f_k, f_l] A_kl, the Lévy areas times the brackets of the f_k, and falls to
+#: order 0.5 on non-commutative noise; q = 1 keeps the first bracket and order 1.
+DEFAULT_Q_SEVERAL_NOISES = {"EM": 0, "SRI2": 1}
 
 
 @dataclass(frozen=True)
@@ -241,7 +247,8 @@ class Solver:
         to the ambient coefficients of Eq. (1).
     q : int, None or "default"
         dexp⁻¹ truncation index for ``"srkmk"``; None is the closed form and
-        ``"default"`` is :data:`DEFAULT_Q` for the scheme.
+        ``"default"`` is :data:`DEFAULT_Q` for the scheme (one noise) or
+        :data:`DEFAULT_Q_SEVERAL_NOISES` (m > 1).
     ito_correction : bool
         Include ½ Σ Dg_i[g_i] in the Lie-algebra drift. ``False`` is the paper-literal
         Eq. (5), which converges to a different process; use it only to show that.
@@ -265,10 +272,11 @@ class Solver:
                 "`ito_correction=False` applies to form='srkmk' only; the ambient form always solves Eq. (1)."
             )
 
-    @property
-    def truncation(self) -> int | None:
-        """The dexp⁻¹ truncation index actually used (None: closed form)."""
-        return DEFAULT_Q.get(self.scheme.name, 2) if self.q == "default" else self.q
+    def truncation_for(self, n_noise: int = 1) -> int | None:
+        """The dexp⁻¹ truncation index used with ``n_noise`` Wiener processes (None: closed form)."""
+        if self.q != "default":
+            return self.q
+        return (DEFAULT_Q if n_noise == 1 else DEFAULT_Q_SEVERAL_NOISES).get(self.scheme.name, 2)
 
     @property
     def label(self) -> str:
@@ -300,7 +308,8 @@ class Stepper:
         self.plan = TableauPlan.of(tableau)
         self.uses_I10 = m == 1 and tableau.needs_I10
         self.uses_iterated = m > 1 and tableau.needs_iterated
-        self.lie = sde.lie_algebra_sde(solver.truncation, solver.ito_correction) if solver.form == "srkmk" else None
+        self.q = solver.truncation_for(m)
+        self.lie = sde.lie_algebra_sde(self.q, solver.ito_correction) if solver.form == "srkmk" else None
         self.fused = self._fused_kernel()
 
     def _fused_kernel(self):
@@ -312,7 +321,7 @@ class Stepper:
         from . import _fused
         from .maps import AffineMaps
 
-        q = solver.truncation
+        q = self.q
         variant = "ambient" if solver.form == "ambient" else ("closed" if q is None else "series")
         if isinstance(maps, AffineMaps):
             entry = _fused.ENTRY_POINTS[kernel, variant]
@@ -334,6 +343,10 @@ class Stepper:
         """
         if self.fused is not None:
             return self._advance_fused(y, inc, trajectory, where)
+        with np.errstate(over="ignore", invalid="ignore"):  # a non-finite state is reported below
+            return self._advance_numpy(y, inc, trajectory, where)
+
+    def _advance_numpy(self, y, inc, trajectory, where):
         for n in range(inc.steps):
             I = None
             if self.uses_iterated:

@@ -202,9 +202,11 @@ def test_solver_rejects_bad_q(q):
 
 
 def test_solver_accepts_valid_q():
-    assert Solver("SRIW1", q=None).truncation is None
-    assert Solver("SRIW1", q=0).truncation == 0
-    assert Solver("SRIW1").truncation == srkmk.DEFAULT_Q["SRIW1"]
+    assert Solver("SRIW1", q=None).truncation_for(1) is None
+    assert Solver("SRIW1", q=0).truncation_for(1) == 0
+    assert Solver("SRIW1").truncation_for(1) == srkmk.DEFAULT_Q["SRIW1"]
+    assert Solver("SRI2").truncation_for(1) == 0 and Solver("SRI2").truncation_for(3) == 1
+    assert Solver("SRI2", q=2).truncation_for(3) == 2
 
 
 def test_solver_rejects_unknown_scheme():
