@@ -197,28 +197,27 @@ def _tr_dexp(omega, v, out):
 # --- Affine maps f_k(y) = L_k y + c_k (srkmk.AffineMaps.params) ----------------------------------
 
 @inline
-def _affine_linear(k, y, params, out):
+def _affine_row(k, i, y, params):
     # (L_k y)_i over the nonzeros of row i, left to right (as AffineMaps does in numpy)
     indptr, cols, values = params[0], params[1], params[2]
-    d = out.shape[0]
-    for i in range(d):
-        acc = 0.0
-        for n in range(indptr[k * d + i], indptr[k * d + i + 1]):
-            acc += values[n] * y[cols[n]]
-        out[i] = acc
+    row = k * params[3].shape[1] + i
+    acc = 0.0
+    for n in range(indptr[row], indptr[row + 1]):
+        acc += values[n] * y[cols[n]]
+    return acc
 
 
 @inline
 def _affine_maps(k, y, params, out):
-    _affine_linear(k, y, params, out)
     c = params[3]
     for i in range(out.shape[0]):
-        out[i] += c[k, i]
+        out[i] = _affine_row(k, i, y, params) + c[k, i]
 
 
 @inline
 def _affine_jvp(k, y, dy, params, out):
-    _affine_linear(k, dy, params, out)
+    for i in range(out.shape[0]):
+        out[i] = _affine_row(k, i, dy, params)
 
 
 # --- The coefficients of the two forms ------------------------------------------------------------

@@ -31,7 +31,7 @@ AVAILABLE = _numba is not None
 # differ from strict IEEE evaluation by a few ulp (tests/test_lie.py and test_fused.py).
 _FASTMATH = {"contract", "reassoc", "nsz"}
 _PACKAGE = Path(__file__).resolve().parent
-_KERNEL_SOURCES = ("_jit.py", "_series.py", "_kernels.py", "_fused.py")
+_KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_kernels.py", "_fused.py")
 
 
 def _refresh_cache() -> None:

@@ -33,6 +33,7 @@ import numpy as np
 from ._jit import helper as _helper
 from ._jit import inline as _inline
 from ._jit import jit as _jit
+from ._random import fill_normals
 from ._series import SERIES, truncated
 
 KIND_DEXP, KIND_DEXPINV = 0, 1
@@ -557,4 +558,59 @@ def se3_exp(v):
         _put_rotation(out, i, sinc, b, w)
         Ju = se3_translation(w, u, b)
         out[i, 0, 3], out[i, 1, 3], out[i, 2, 3], out[i, 3, 3] = Ju[0], Ju[1], Ju[2], 1.0
+    return out
+
+
+# --- Lévy areas (srkmk.levy) -------------------------------------------------------------------
+
+@_helper
+def _mr_area_step(xi, normals, n, inverse, tail, scale, out):
+    """One step's Mrongowius–Rößler areas: xi (m,) = ΔW/√h, normals (2mn + m + m(m−1)/2,)
+    laid out as ζ (m × n), η (m × n), Ψ (m), G (pairs k < l), ``inverse`` = (1/r)_{r=1..n};
+    writes A into out (m, m)."""
+    m = xi.shape[0]
+    root2 = math.sqrt(2.0)
+    g = 2 * m * n + m  # index of G_01
+    for k in range(m):
+        out[k, k] = 0.0
+        for l in range(k + 1, m):
+            # Σ_r [ζ_kr (η_lr + √2 ξ_l) − ζ_lr (η_kr + √2 ξ_k)] / r
+            acc = 0.0
+            for r in range(n):
+                zk, zl = normals[k * n + r], normals[l * n + r]
+                ek, el = normals[m * n + k * n + r], normals[m * n + l * n + r]
+                acc += (zk * (el + root2 * xi[l]) - zl * (ek + root2 * xi[k])) * inverse[r]
+            # tail: a_n (Ψ_k ξ_l − Ψ_l ξ_k + G_kl)
+            acc += tail * (normals[2 * m * n + k] * xi[l] - normals[2 * m * n + l] * xi[k] + normals[g])
+            g += 1
+            out[k, l] = scale * acc
+            out[l, k] = -scale * acc
+
+
+@_jit
+def mr_areas(xi, normals, n, h, tail):
+    """Areas per row from given normals: xi (S, m), normals (S, 2mn + m + m(m−1)/2) -> (S, m, m).
+    ``tail`` = a_n = √(2 ψ'(n + 1)); see :func:`srkmk.levy.mr_areas`."""
+    out = np.empty((xi.shape[0], xi.shape[1], xi.shape[1]))
+    inverse = 1.0 / np.arange(1.0, n + 1.0)
+    for s in range(xi.shape[0]):
+        _mr_area_step(xi[s], normals[s], n, inverse, tail, h / (2.0 * math.pi), out[s])
+    return out
+
+
+@_jit
+def mr_areas_streams(states, dW, h, n, tail, out):
+    """Areas of dW (P, S, m) into out (P, S, m, m), drawing each path's normals step by step
+    from its xoshiro256++ stream (row p of ``states``, advanced in place)."""
+    P, S, m = dW.shape
+    normals = np.empty(2 * m * n + m + m * (m - 1) // 2)
+    xi = np.empty(m)
+    inverse = 1.0 / np.arange(1.0, n + 1.0)
+    root_h = math.sqrt(h)
+    for p in range(P):
+        for s in range(S):
+            fill_normals(states, p, normals)
+            for k in range(m):
+                xi[k] = dW[p, s, k] / root_h
+            _mr_area_step(xi, normals, n, inverse, tail, h / (2.0 * math.pi), out[p, s])
     return out

@@ -1,79 +1,260 @@
-"""Speed and memory benchmark: ``python -m srkmk.benchmarks [--paths N] [--level L] [--figure1]``.
+"""Speed and memory: ``python -m srkmk.benchmarks [--quick] [--figure1] [--first-solve] [--work-precision] [--ensemble]``.
 
-Prints path-steps per second and peak memory for gEM, gSRK1, gSRK1.5 (SRKMK) and for
-ambient SRIW1 on the underwater vehicle, then estimates the wall time of the
-paper-fidelity Figure 1 study (1000 paths, Δ = 2^-7 … 2^-14, reference gSRK1.5 with the
-closed-form dexp⁻¹ at 2^-16). ``--figure1`` also runs that study and times it.
+All rates are path-steps per second on the underwater vehicle (T = 1), best of several
+repeats, measured in one process so that ratios are meaningful on a noisy machine.
+
+* **Throughput** at 1000 paths × 2^10 steps, one worker: srkmk's gEM, gSRK1, gSRK1.5 against a
+  hand-written, vectorised numpy implementation of the same scheme in R⁶ with the analytic
+  Itô drift of the AUV (:func:`numpy_auv`; it includes drawing its normals, as srkmk does).
+* **Two workers**: gSRK1.5 on both cores against one.
+* **Linearity**: the cost per path-step at 100, 1000 and 10000 paths, and the fixed cost per step.
+* **Several noises**: gSRK1 on S² (m = 3) with Mrongowius–Rößler areas, and the share of the
+  area generation.
+* ``--figure1``: the paper-fidelity Figure 1 study (1000 paths, Δ = 2^-7 … 2^-14, reference
+  gSRK1.5 with the closed-form dexp⁻¹ at 2^-16), wall time and peak memory.
+* ``--first-solve``: a first solve in a fresh process with an empty compile cache.
+* ``--work-precision``: the time for 200 paths to reach strong error 1e-2, 1e-3, 1e-4.
+* ``--ensemble``: 10⁶ paths of gSRK1.5, 2^6 steps, on 1 and 2 workers of a dask LocalCluster.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import resource
+import subprocess
+import sys
+import tempfile
 import time
 import tracemalloc
 
-from .convergence import strong_convergence
-from .integrate import Solver, solve
-from .models.auv import auv_sde, initial_value
+import numpy as np
 
-CASES = {
-    "gEM": Solver("EM"),
-    "gSRK1": Solver("SRI2"),
-    "gSRK1.5": Solver("SRIW1"),
-    "gSRK1.5 (closed form)": Solver("SRIW1", q=None),
-    "SRIW1 ambient": Solver("SRIW1", form="ambient"),
-}
+from .brownian import BrownianPaths
+from .convergence import strong_convergence
+from .integrate import Solver, simulate
+from .models.auv import AUVParameters, auv_sde, initial_value
+from .models.sphere import sphere_sde
+
+SRKMK = {"gEM": Solver("EM"), "gSRK1": Solver("SRI2"), "gSRK1.5": Solver("SRIW1")}
+BASELINE = {"gEM": "EM", "gSRK1": "SRI2", "gSRK1.5": "SRIW1"}
 FIGURE1 = {"levels": list(range(7, 15)), "ref_level": 16, "n_paths": 1000}
 
 
-def measure(solver: Solver, n_paths: int, level: int) -> tuple[float, float]:
-    """(path-steps per second, peak traced memory in MB) of one solve on the AUV, T = 1."""
+# --- the numpy baseline -------------------------------------------------------------------------
+
+def _cross(a, b):
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+def numpy_auv(scheme: str, n_paths: int, n_steps: int, T: float = 1.0, seed=0, increments=None,
+              params: AUVParameters | None = None) -> np.ndarray:
+    """EM, SRI2 or SRIW1 for the AUV in R⁶ with its analytic Itô drift, vectorised over paths.
+
+    ``increments`` = (ΔW, I_(1,0)), each (n_steps, n_paths), replaces the normals drawn here
+    (for checking against srkmk). Returns the final states (n_paths, 6).
+    """
+    (a0, b0), (a1, b1) = [(s[:3], s[3:]) for s in (params or AUVParameters()).scalings]
+
+    def field(y, a, b):  # F(y) = (π × aπ + p × bp, p × aπ)
+        pi, p = y[:, :3], y[:, 3:]
+        return np.hstack([_cross(pi, a * pi) + _cross(p, b * p), _cross(p, a * pi)])
+
+    def drift(y):  # F_0 + ½ F_1' F_1
+        pi, p = y[:, :3], y[:, 3:]
+        F = field(y, a1, b1)
+        vpi, vp = F[:, :3], F[:, 3:]
+        dF = np.hstack([_cross(vpi, a1 * pi) + _cross(pi, a1 * vpi) + _cross(vp, b1 * p) + _cross(p, b1 * vp),
+                        _cross(vp, a1 * pi) + _cross(p, a1 * vpi)])
+        return field(y, a0, b0) + 0.5 * dF
+
+    rng = np.random.default_rng(seed)
+    h = T / n_steps
+    sh = np.sqrt(h)
+    y = np.tile(initial_value(params), (n_paths, 1))
+    for n in range(n_steps):
+        if increments is None:
+            dW = sh * rng.standard_normal((n_paths, 1))
+            I10 = 0.5 * h * (dW + sh * rng.standard_normal((n_paths, 1)) / np.sqrt(3.0))
+        else:
+            dW, I10 = increments[0][n][:, None], increments[1][n][:, None]
+        a, b = drift(y), field(y, a1, b1)
+        if scheme == "EM":
+            y = y + h * a + dW * b
+        elif scheme == "SRI2":  # Rößler (2010), SRI2, scalar noise
+            bp, bm = field(y + h * a + sh * b, a1, b1), field(y + h * a - sh * b, a1, b1)
+            y = y + 0.5 * h * (a + drift(y + h * a)) + dW * b + (dW * dW - h) / (4 * sh) * (bp - bm)
+        else:  # Rößler (2010), SRI1W1
+            I11, I111 = (dW * dW - h) / 2, (dW**3 - 3 * h * dW) / 6
+            b2 = field(y + 0.25 * h * a + 0.5 * sh * b, a1, b1)
+            b3 = field(y + h * a - sh * b, a1, b1)
+            b4 = field(y + 0.25 * h * a + sh * (-5 * b + 3 * b2 + 0.5 * b3), a1, b1)
+            a2 = drift(y + 0.75 * h * a + 1.5 * b * I10 / h)
+            y = (y + h * (a + 2 * a2) / 3
+                 + (-dW - I11 / sh + 2 * I10 / h - 2 * I111 / h) * b
+                 + (4 * dW / 3 + 4 * I11 / (3 * sh) - 4 * I10 / (3 * h) + 5 * I111 / (3 * h)) * b2
+                 + (2 * dW / 3 - I11 / (3 * sh) - 2 * I10 / (3 * h) - 2 * I111 / (3 * h)) * b3
+                 + (I111 / h) * b4)
+    return y
+
+
+# --- measurements -------------------------------------------------------------------------------
+
+def _best(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def srkmk_rate(sde, y0, solver, n_paths, level, workers=1, repeats=3, seed=1) -> float:
+    """Path-steps per second of one srkmk run (compiled and warmed up first)."""
+    runs = [(solver, 2**level)]
+    simulate(sde, y0, runs, BrownianPaths(4, sde.n_noise, 1.0, 2**level, seed), workers=1)
+    path = BrownianPaths(n_paths, sde.n_noise, 1.0, 2**level, seed)
+    return n_paths * 2**level / _best(lambda: simulate(sde, y0, runs, path, workers=workers), repeats)
+
+
+def numpy_rate(scheme, n_paths, level, repeats=3) -> float:
+    numpy_auv(scheme, 8, 8)
+    return n_paths * 2**level / _best(lambda: numpy_auv(scheme, n_paths, 2**level), repeats)
+
+
+def throughput(n_paths: int, level: int, repeats: int) -> dict:
     sde, y0 = auv_sde(), initial_value()
-    solve(sde, y0, 1.0, 2.0**-6, solver, n_paths=4)  # compile and warm up
+    rows = {}
+    for label, solver in SRKMK.items():
+        ours = srkmk_rate(sde, y0, solver, n_paths, level, repeats=repeats)
+        base = numpy_rate(BASELINE[label], n_paths, level, repeats)
+        rows[label] = (ours, base)
+        print(f"  {label:8s} srkmk {ours / 1e6:6.2f}   numpy {BASELINE[label]:5s} {base / 1e6:6.2f}"
+              f"   ratio {ours / base:5.2f}")
+    closed = srkmk_rate(sde, y0, Solver("SRIW1", q=None), n_paths, level, repeats=repeats)
+    ambient = srkmk_rate(sde, y0, Solver("SRIW1", form="ambient"), n_paths, level, repeats=repeats)
+    print(f"  gSRK1.5 closed-form dexp^-1 {closed / 1e6:.2f};  srkmk ambient SRIW1 {ambient / 1e6:.2f}")
+    return rows
+
+
+def two_workers(n_paths: int, level: int, repeats: int) -> None:
+    sde, y0 = auv_sde(), initial_value()
+    one = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, workers=1, repeats=repeats)
+    two = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, workers=2, repeats=repeats)
+    print(f"  gSRK1.5 1 worker {one / 1e6:.2f}, 2 workers {two / 1e6:.2f}: speed-up {two / one:.2f}")
+
+
+def linearity(level: int, repeats: int) -> None:
+    sde, y0 = auv_sde(), initial_value()
+    per = {}
+    for n_paths in (100, 1000, 10000):
+        steps = 2 ** (level if n_paths < 10000 else level - 2)
+        rate = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, int(np.log2(steps)), repeats=repeats)
+        per[n_paths] = 1e9 / rate
+        print(f"  {n_paths:6d} paths: {per[n_paths]:6.0f} ns per path-step")
+    slope = (per[10000] * 10000 - per[100] * 100) / (10000 - 100)
+    print(f"  fixed cost per step ≈ {(per[100] - slope) * 100 / 1e3:.1f} µs; "
+          f"10^4 vs 10^3: {per[10000] / per[1000]:.2f}x, 100 vs 10^3: {per[100] / per[1000]:.2f}x")
+
+
+def several_noises(n_paths: int, level: int, repeats: int) -> None:
+    sde, x0 = sphere_sde(1.0, 0.8), np.array([0.0, 0.0, 1.0])
+    rate = srkmk_rate(sde, x0, Solver("SRI2"), n_paths, level, repeats=repeats)
+    path = BrownianPaths(n_paths, 3, 1.0, 2**level, seed=1)
+
+    def sample(areas):
+        for _ in path.blocks(range(n_paths), 2**level, (1,), areas=areas):
+            pass
+    with_areas, without = _best(lambda: sample(True), repeats), _best(lambda: sample(False), repeats)
+    total = n_paths * 2**level / rate
+    print(f"  gSRK1 on S^2, m = 3, {path.n_terms} Fourier terms: {rate / 1e6:.2f} M path-steps/s; "
+          f"areas {1e9 * (with_areas - without) / (n_paths * 2**level):.0f} ns of "
+          f"{1e9 * total / (n_paths * 2**level):.0f} ns per path-step "
+          f"({100 * (with_areas - without) / total:.0f}%)")
+    from .integrate import plan_task
+
+    task = plan_task(sde, x0, [(Solver("SRI2"), 2**level)], path, workers=1)
+    mb = task.chunk_paths * task.block * (3 * 3 + 3 * 3) * 8 / 2**20
+    print(f"  one chunk of {task.chunk_paths} paths holds about {mb:.0f} MB of increments "
+          f"(chunk × block × (m² + 3m) doubles, block = {task.block} steps)")
+
+
+def figure1() -> None:
     tracemalloc.start()
     start = time.perf_counter()
-    solve(sde, y0, 1.0, 2.0**-level, solver, n_paths=n_paths, seed=1)
+    strong_convergence(auv_sde(), initial_value(), 1.0, SRKMK, FIGURE1["levels"], Solver("SRIW1", q=None),
+                       FIGURE1["ref_level"], n_paths=FIGURE1["n_paths"], seed=2024)
     elapsed = time.perf_counter() - start
-    peak = tracemalloc.get_traced_memory()[1]
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
-    return n_paths * 2**level / elapsed, peak / 2**20
+    print(f"  Figure 1 study: {elapsed:.0f} s, peak traced memory {peak:.0f} MB")
+
+
+def first_solve() -> None:
+    code = ("import time; t = time.perf_counter(); import srkmk as sk; "
+            "sk.solve(sk.auv_sde(), sk.initial_value(), 1.0, 2.0**-10, n_paths=100); "
+            "print(f'{time.perf_counter() - t:.1f}')")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        cold = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+        warm = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    print(f"  first gSRK1.5 solve (100 paths, 2^10 steps) in a fresh process: {cold.stdout.strip()} s "
+          f"with an empty compile cache, {warm.stdout.strip()} s with it filled")
+
+
+def work_precision() -> None:
+    from .convergence import fit_order  # noqa: F401  (the study below gives errors per level)
+
+    sde, y0 = auv_sde(), initial_value()
+    levels, ref_level, n_paths = list(range(4, 13)), 15, 200
+    study = strong_convergence(sde, y0, 1.0, {"gSRK1.5": SRKMK["gSRK1.5"], "SRK1.5": Solver("SRIW1", form="ambient")},
+                               levels, Solver("SRIW1", q=None), ref_level, n_paths=n_paths, seed=3)
+    for target in (1e-2, 1e-3, 1e-4):
+        cells = []
+        for label, res in study.schemes.items():
+            err = np.array(res.errors)
+            ok = np.flatnonzero(err <= target)
+            if not len(ok):
+                cells.append(f"{label}: not reached")
+                continue
+            level = levels[ok[0]]
+            if label == "gSRK1.5":
+                t = n_paths * 2**level / srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, repeats=3)
+            else:
+                t = _best(lambda: numpy_auv("SRIW1", n_paths, 2**level), 3)
+            cells.append(f"{label}: 2^-{level}, {t * 1e3:.1f} ms")
+        print(f"  error {target:.0e}: " + ";  ".join(cells) + " (SRK1.5 timed with the numpy baseline)")
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--paths", type=int, default=1000, help="paths per run (default 1000)")
     parser.add_argument("--level", type=int, default=10, help="2^level steps on [0, 1] (default 10)")
-    parser.add_argument("--figure1", action="store_true", help="also run the paper-fidelity Figure 1 study")
+    parser.add_argument("--quick", action="store_true", help="one repeat per measurement")
+    for flag in ("figure1", "first-solve", "work-precision", "ensemble"):
+        parser.add_argument(f"--{flag}", action="store_true")
     args = parser.parse_args(argv)
-
-    print(f"AUV, T = 1, {args.paths} paths, 2^{args.level} steps")
-    rates = {}
-    for name, solver in CASES.items():
-        rate, peak = measure(solver, args.paths, args.level)
-        rates[name] = rate
-        print(f"  {name:24s} {rate / 1e6:6.2f} M path-steps/s   peak traced memory {peak:7.1f} MB")
-
-    steps = sum(2**level for level in FIGURE1["levels"])
-    ref_steps = 2 ** FIGURE1["ref_level"]
-    estimate = FIGURE1["n_paths"] * (
-        sum(steps / rates[name] for name in ("gEM", "gSRK1", "gSRK1.5")) + ref_steps / rates["gSRK1.5 (closed form)"]
-    )
-    print(f"Estimated Figure 1 study (1000 paths, levels 7-14, reference 2^-16): {estimate:.0f} s")
-
+    repeats = 1 if args.quick else 3
+    print(f"load average {os.getloadavg()[0]:.2f}; rates in M path-steps/s, best of {repeats}")
+    print(f"AUV, {args.paths} paths x 2^{args.level} steps, one worker:")
+    throughput(args.paths, args.level, repeats)
+    print("Both cores:")
+    two_workers(args.paths, args.level, repeats)
+    print("Cost against paths (gSRK1.5):")
+    linearity(args.level, repeats)
+    print("Several noises:")
+    several_noises(args.paths, args.level, repeats)
     if args.figure1:
-        tracemalloc.start()
-        start = time.perf_counter()
-        strong_convergence(
-            auv_sde(), initial_value(), 1.0,
-            {name: CASES[name] for name in ("gEM", "gSRK1", "gSRK1.5")},
-            FIGURE1["levels"], CASES["gSRK1.5 (closed form)"], FIGURE1["ref_level"],
-            n_paths=FIGURE1["n_paths"], seed=2024,
-        )
-        elapsed = time.perf_counter() - start
-        peak = tracemalloc.get_traced_memory()[1] / 2**20
-        tracemalloc.stop()
-        print(f"Figure 1 study: {elapsed:.0f} s, peak traced memory {peak:.0f} MB")
-    print(f"Peak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10:.0f} MB")
+        figure1()
+    if args.first_solve:
+        first_solve()
+    if args.work_precision:
+        work_precision()
+    if args.ensemble:
+        from .ensemble import benchmark_ensemble
+
+        benchmark_ensemble()
+    print(f"peak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10:.0f} MB")
 
 
 if __name__ == "__main__":

@@ -8,8 +8,9 @@ paths are split into chunks nor on how time is split into blocks:
 
       ΔW = √h z,    I_(k,0) = ∫ (W_k(s) − W_k(t_n)) ds = (h/2) (ΔW_k + √h ζ_k / √3);
 
-* for m > 1, ``spawn_key=(..., p, 1)`` gives the normals of the Lévy areas A_kl
-  (:mod:`srkmk.levy`). The area method and its number of terms therefore never change ΔW.
+* for m > 1, ``spawn_key=(..., p, 1)`` seeds the path's xoshiro256++ stream of the normals of
+  the Lévy areas A_kl (:mod:`srkmk.levy`; a compiled ziggurat, since each step needs about
+  2mn of them). The area method and its number of terms therefore never change ΔW.
 
 Coarser grids are built from the fine one exactly by Chen's relation
 (:meth:`Increments.coarsen`), so every grid sees the same path and the same areas.
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _kernels
 from . import _validation as check
 from . import levy
 
@@ -151,11 +153,16 @@ class BrownianPaths:
         return {"n_paths": self.n_paths, "n_noise": self.n_noise, "T": self.T, "n_steps": self.n_steps,
                 "levy_area": self.levy_area, "n_terms": self.n_terms}
 
-    def _stream(self, *key: int) -> np.random.Generator:
+    def _seed(self, *key: int) -> np.random.SeedSequence:
         root = self._root
-        return np.random.Generator(
-            np.random.PCG64(np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + key))
-        )
+        return np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + key)
+
+    def _stream(self, path: int) -> np.random.Generator:
+        return np.random.Generator(np.random.PCG64(self._seed(path)))
+
+    def _area_states(self, paths: range, *key: int) -> np.ndarray:
+        """xoshiro256++ states (paths, 4) for the areas, seeded from SeedSequence(…, path, 1, *key)."""
+        return np.stack([self._seed(p, 1, *key).generate_state(4, np.uint64) for p in paths])
 
     def _check_paths(self, paths) -> range:
         if not isinstance(paths, range) or paths.step != 1 or paths.start < 0 or paths.stop > self.n_paths \
@@ -196,8 +203,8 @@ class BrownianPaths:
         m, h = self.n_noise, self.h
         areas = areas and self.levy_area in ("mr", "resampled")
         streams = [self._stream(p) for p in paths]
-        area_streams = [self._stream(p, 1) for p in paths] if areas else []
-        resampled = {f: [self._stream(p, 1, f) for p in paths]
+        area_states = self._area_states(paths) if areas else None
+        resampled = {f: self._area_states(paths, f)
                      for f in factors if f > 1 and areas and self.levy_area == "resampled"}
         sqrt_h = np.sqrt(h)
         z = np.empty((len(paths), block_steps, 2, m))
@@ -209,23 +216,20 @@ class BrownianPaths:
             fine = Increments(
                 h, dW,
                 I10=0.5 * h * (dW + sqrt_h * z[:, :, 1] / np.sqrt(3.0)) if I10 else None,
-                area=self._areas(dW, h, self.n_terms, area_streams) if areas else None,
+                area=self._areas(dW, h, self.n_terms, area_states) if areas else None,
             )
             grids = {f: fine.coarsen(f) for f in factors}
-            for f, rngs in resampled.items():
+            for f, states in resampled.items():
                 coarse = grids[f]
                 n = levy.mr_terms(m, coarse.h) if self.n_terms is None else self.n_terms
-                grids[f] = Increments(coarse.h, coarse.dW, coarse.I10, self._areas(coarse.dW, coarse.h, n, rngs))
+                grids[f] = Increments(coarse.h, coarse.dW, coarse.I10, self._areas(coarse.dW, coarse.h, n, states))
             yield grids
 
-    def _areas(self, dW: np.ndarray, h: float, n: int, streams) -> np.ndarray:
+    def _areas(self, dW: np.ndarray, h: float, n: int, states: np.ndarray) -> np.ndarray:
         """Mrongowius–Rößler areas of ΔW (paths, steps, m) from one stream per path."""
-        steps, m = dW.shape[1], self.n_noise
-        out = np.empty(dW.shape + (m,))
-        count = levy.mr_normals(m, n)
-        for k, stream in enumerate(streams):
-            out[k] = levy.mr_areas(dW[k] / np.sqrt(h), stream.standard_normal((steps, count)), n, h)
-        return out
+        out = np.empty(dW.shape + (self.n_noise,))
+        with np.errstate(over="ignore"):  # the generator's integer arithmetic wraps by design
+            return _kernels.mr_areas_streams(states, np.ascontiguousarray(dW), h, n, levy.tail_scale(n), out)
 
     def increments(self, paths: range | None = None, factor: int = 1) -> Increments:
         """All increments of ``paths`` at once, on the grid ``factor`` times coarser than the fine one.

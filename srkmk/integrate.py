@@ -20,7 +20,7 @@ import numpy as np
 from . import _jit
 from . import _validation as check
 from . import levy
-from ._runner import ChunkTask, run_chunks
+from ._runner import ChunkTask, available_cores, run_chunks
 from ._series import bernoulli_fraction
 from .brownian import BrownianPaths, Increments
 from .sde import ManifoldSDE
@@ -459,7 +459,7 @@ def _check_runs(runs, n_steps: int) -> list[tuple[Solver, int]]:
     return checked
 
 
-def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_paths=None,
+def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_paths=None, workers=None,
               save_trajectory: bool = False, reduce: Callable | None = None) -> ChunkTask:
     """Validate a simulation and plan it once: what every chunk of paths then runs.
 
@@ -485,7 +485,10 @@ def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_path
     steppers = [Stepper(solver, sde) for solver, _ in runs]
     factors = [brownian.n_steps // steps for _, steps in runs]
     m = sde.n_noise
-    chunk_paths = min(1000, brownian.n_paths) if chunk_paths is None else check.positive_int("chunk_paths", chunk_paths)
+    if chunk_paths is None:  # at most 1000 paths, and at least one chunk per worker
+        n_workers = available_cores() if workers is None else check.positive_int("workers", workers)
+        chunk_paths = min(1000, -(-brownian.n_paths // n_workers))
+    chunk_paths = check.positive_int("chunk_paths", chunk_paths)
     return ChunkTask(
         steppers=steppers,
         factors=factors,
@@ -541,7 +544,8 @@ def simulate(
     brownian : BrownianPaths
         The paths (n_paths, T, fine grid, seed, Lévy-area method).
     chunk_paths : int, optional
-        Paths integrated together (vectorised); bounds memory. Default min(1000, n_paths).
+        Paths integrated together; bounds memory. Default: at most 1000, and small enough
+        that every worker gets a chunk.
     workers : int, optional
         Threads that run chunks in parallel in this process (compiled kernels release the
         GIL). Default: the number of cores this process may use.
@@ -558,7 +562,8 @@ def simulate(
         Per run, the final states (n_paths, *state_shape), or with ``save_trajectory``
         the trajectories (n_steps + 1, n_paths, *state_shape).
     """
-    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, save_trajectory=save_trajectory)
+    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers,
+                     save_trajectory=save_trajectory)
     n_paths = brownian.n_paths
     results = []
     for stepper, factor in zip(task.steppers, task.factors):

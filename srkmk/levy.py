@@ -35,6 +35,7 @@ import math
 import numpy as np
 from scipy.special import polygamma
 
+from . import _kernels
 from . import _validation as check
 
 #: Ways to obtain the Lévy areas on every grid of a Brownian path.
@@ -63,7 +64,7 @@ def mr_normals(m: int, n: int) -> int:
     return 2 * m * n + m + m * (m - 1) // 2
 
 
-def _tail_scale(n: int) -> float:
+def tail_scale(n: int) -> float:
     # a_n = √(2 ψ'(n + 1)), ψ' the trigamma function: Σ_{r>n} 1/r² = ψ'(n + 1)
     return math.sqrt(2.0 * float(polygamma(1, n + 1)))
 
@@ -108,19 +109,12 @@ def mr_areas(xi: np.ndarray, normals: np.ndarray, n: int, h: float) -> np.ndarra
     """
     m = xi.shape[-1]
     lead = xi.shape[:-1]
-    zeta = normals[..., : m * n].reshape(lead + (m, n))
-    eta = normals[..., m * n : 2 * m * n].reshape(lead + (m, n))
-    psi = normals[..., 2 * m * n : 2 * m * n + m]
-    g = normals[..., 2 * m * n + m :]
-    a = _tail_scale(n)
-    area = fourier_areas(xi, zeta, eta, h)
-    # tail: h/(2π) a_n (Ψ_k ξ_l − Ψ_l ξ_k + G_kl)
-    outer = psi[..., :, None] * xi[..., None, :]
-    tail = outer - np.swapaxes(outer, -1, -2)
-    iu, ju = np.triu_indices(m, 1)
-    tail[..., iu, ju] += g
-    tail[..., ju, iu] -= g
-    return area + (h * a / (2.0 * math.pi)) * tail
+    rows = np.ascontiguousarray(xi, dtype=float).reshape(-1, m)
+    draws = np.ascontiguousarray(normals, dtype=float).reshape(rows.shape[0], -1)
+    if draws.shape[1] != mr_normals(m, n):
+        raise ValueError(f"`normals` must have {mr_normals(m, n)} entries per step for m = {m}, n = {n}, "
+                         f"got {draws.shape[1]}.")
+    return _kernels.mr_areas(rows, draws, n, h, tail_scale(n)).reshape(lead + (m, m))
 
 
 def iterated_integrals(dW: np.ndarray, area: np.ndarray | None, h: float) -> np.ndarray:

@@ -134,12 +134,12 @@ def _blow_up_sde():
 def test_nonfinite_states_raise_with_step_and_paths():
     sde = _blow_up_sde()  # generic path (the drift is a numpy map)
     with pytest.raises(FloatingPointError, match=r"gEM became NaN or inf at step \d+ .*path\(s\) \[0, 1, 2\]"):
-        sk.solve(sde, np.array([2.0]), 1.0, 2.0**-6, sk.Solver("EM"), n_paths=3)
+        sk.solve(sde, np.array([2.0]), 1.0, 2.0**-6, sk.Solver("EM"), n_paths=3, chunk_paths=3)
     L = np.zeros((2, 1, 1))
     L[0, 0, 0], L[1, 0, 0] = 2000.0, 1e-3  # dy = 2000 y dt: SRI2 grows y ~1e6-fold a step of 0.5
     compiled = sk.ManifoldSDE.affine(sk.translation(1), L)
     with pytest.raises(FloatingPointError, match=r"at step \d+ \(t = .*path\(s\) \[0, 1\]"):
-        sk.solve(compiled, np.array([1.0]), 64.0, 0.5, sk.Solver("SRI2"), n_paths=2)
+        sk.solve(compiled, np.array([1.0]), 64.0, 0.5, sk.Solver("SRI2"), n_paths=2, chunk_paths=2)
 
 
 def test_series_outside_radius_warns_and_closed_form_at_2pi_raises():
