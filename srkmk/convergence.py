@@ -1,13 +1,18 @@
-"""Strong-convergence studies on shared Brownian paths (paper Eq. (6), MATH §7).
+"""Strong-convergence studies on shared Brownian paths (paper Eq. (6)), and how to report them.
 
 The strong error at step h is err(h) = E‖y_ref(T) − y_h(T)‖, estimated by the mean over
 paths of the Euclidean norm. The order is the least-squares slope of log err against
 log h; its uncertainty comes from a bootstrap over paths (resampling whole paths keeps
 the correlation between step sizes that the shared paths induce).
+
+One rule decides whether a measured order reproduces a claimed one (:func:`verdict`): the
+95% interval of the fitted order must lie within ±0.1 of the claim.
 """
 from __future__ import annotations
 
 import json
+import numbers
+import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -16,6 +21,22 @@ from . import _validation as check
 from .brownian import BrownianPaths
 from .integrate import Solver, simulate
 from .sde import ManifoldSDE
+
+
+#: Half-width of the band around a claimed order within which the whole 95% interval of a
+#: measured order must lie for the claim to count as reproduced.
+ORDER_TOLERANCE = 0.1
+
+
+def verdict(order_ci, claim: float, tolerance: float = ORDER_TOLERANCE) -> str:
+    """"reproduces" if the interval ``order_ci`` lies within ``claim ± tolerance``,
+    "does not reproduce" if it lies wholly outside, and "inconclusive" if it straddles an edge."""
+    lo, hi = order_ci
+    if claim - tolerance <= lo and hi <= claim + tolerance:
+        return "reproduces"
+    if hi < claim - tolerance or lo > claim + tolerance:
+        return "does not reproduce"
+    return "inconclusive"
 
 
 def fit_order(dt: np.ndarray, errors: np.ndarray) -> float:
@@ -61,6 +82,8 @@ class SchemeConvergence:
         95% bootstrap interval of the order over paths.
     order_se : float
         Bootstrap standard deviation of the order.
+    expected : float
+        The scheme's strong order (its tableau's claim).
     """
 
     label: str
@@ -71,11 +94,21 @@ class SchemeConvergence:
     order: float
     order_ci: list
     order_se: float
+    expected: float
+
+    @property
+    def verdict(self) -> str:
+        """:func:`verdict` of the fitted order against ``expected``."""
+        return verdict(self.order_ci, self.expected)
 
 
 @dataclass
 class ConvergenceStudy:
-    """The result of :func:`strong_convergence`; ``to_dict``/``to_json`` for notebooks."""
+    """The result of :func:`strong_convergence`.
+
+    ``table()`` and ``plot()`` report it; ``to_dict()`` and ``to_json(path)`` record it
+    (with every parameter, the Lévy-area method and its number of terms).
+    """
 
     schemes: dict
     reference: str
@@ -86,6 +119,7 @@ class ConvergenceStudy:
     ref_level: int
     levy_area: str | None = None
     n_terms: int | None = None
+    wall_time_s: float | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -93,6 +127,39 @@ class ConvergenceStudy:
     def to_json(self, path) -> None:
         with open(path, "w") as fh:
             json.dump(self.to_dict(), fh, indent=2)
+
+    def table(self, claims: dict | None = None) -> str:
+        """A Markdown table: scheme, q, claimed order, fitted order [95% CI], error at the
+        finest step, and the :func:`verdict` (``claims`` overrides the schemes' own orders)."""
+        rows = ["| scheme | q | claim | fitted order [95% CI] | error at finest Δ | verdict |",
+                "|---|---|---|---|---|---|"]
+        for label, res in self.schemes.items():
+            claim = res.expected if claims is None or label not in claims else claims[label]
+            q = "closed form" if res.q is None else str(res.q)
+            lo, hi = res.order_ci
+            rows.append(f"| {label} | {q} | {claim:g} | {res.order:.3f} [{lo:.3f}, {hi:.3f}] "
+                        f"| {res.errors[-1]:.2e} | {verdict(res.order_ci, claim)} |")
+        return "\n".join(rows)
+
+    def plot(self, ax=None, slopes: bool = True):
+        """Errors against Δ on log axes, ±1.96 standard errors, and dotted reference slopes
+        at each scheme's claimed order; returns the matplotlib Axes."""
+        import matplotlib.pyplot as plt
+
+        ax = plt.subplots(figsize=(6.4, 4.4))[1] if ax is None else ax
+        for res in self.schemes.values():
+            dt, err = np.array(res.dt), np.array(res.errors)
+            line = ax.errorbar(dt, err, yerr=1.96 * np.array(res.errors_se), marker="o", ms=4, capsize=2,
+                               label=f"{res.label}: {res.order:.2f}")[0]
+            if slopes:
+                ax.plot(dt, err[0] * (dt / dt[0]) ** res.expected, ":", color=line.get_color(), lw=1)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("step size Δ")
+        ax.set_ylabel(r"strong error $E\,\|y_{\mathrm{ref}}(T) - y_\Delta(T)\|$")
+        ax.grid(True, which="major", alpha=0.3)
+        ax.legend(fontsize=8, title="fitted order (dotted: claimed slope)", title_fontsize=8)
+        return ax
 
 
 def strong_convergence(
@@ -133,25 +200,32 @@ def strong_convergence(
     -------
     ConvergenceStudy
     """
-    levels = [int(level) for level in levels]
-    if len(levels) < 2 or any(level < 0 for level in levels) or len(set(levels)) != len(levels):
-        raise ValueError(f"`levels` must hold at least two distinct non-negative integers, got {levels!r}.")
+    levels = _levels(levels)
     ref_level = check.positive_int("ref_level", ref_level)
     if max(levels) >= ref_level:
         raise ValueError(
             f"`ref_level` must exceed every level (max {max(levels)}), got {ref_level}; "
             "the reference must be finer than the solutions it judges."
         )
-    if not isinstance(solvers, dict) or not solvers:
-        raise ValueError(f"`solvers` must be a non-empty dict of label -> Solver, got {solvers!r}.")
+    if not isinstance(solvers, dict) or not solvers or not all(isinstance(s, Solver) for s in solvers.values()):
+        raise TypeError(f"`solvers` must be a non-empty dict of label -> Solver, got {solvers!r}.")
+    if not isinstance(reference, Solver):
+        raise TypeError(f"`reference` must be a Solver, got {reference!r}; e.g. Solver('SRIW1', q=None).")
+    n_bootstrap = check.positive_int("n_bootstrap", n_bootstrap)
+    if n_bootstrap < 100:
+        raise ValueError(f"`n_bootstrap` must be at least 100 for a 95% interval, got {n_bootstrap}.")
     runs = [(reference, 2**ref_level)]
     keys = []
     for label, solver in solvers.items():
         for level in levels:
             runs.append((solver, 2**level))
             keys.append((label, level))
+    if not isinstance(sde, ManifoldSDE):
+        raise TypeError(f"`sde` must be a srkmk.ManifoldSDE, got {type(sde).__name__}.")
     brownian = BrownianPaths(n_paths, sde.n_noise, T, 2**ref_level, seed, levy_area=levy_area, n_terms=n_terms)
+    start = time.perf_counter()
     finals = simulate(sde, y0, runs, brownian, **options)
+    wall_time = time.perf_counter() - start
     ref = finals[0].reshape(n_paths, -1)
     dt = np.array([T * 2.0**-level for level in levels])
     results = {}
@@ -172,6 +246,7 @@ def strong_convergence(
             order=fit_order(dt, errors),
             order_ci=np.percentile(boot, [2.5, 97.5]).tolist(),
             order_se=float(boot.std(ddof=1)),
+            expected=solver.scheme.strong_order,
         )
     return ConvergenceStudy(
         schemes=results,
@@ -183,4 +258,22 @@ def strong_convergence(
         ref_level=ref_level,
         levy_area=brownian.levy_area,
         n_terms=brownian.n_terms,
+        wall_time_s=wall_time,
     )
+
+
+def _levels(levels) -> list[int]:
+    """Validate step-size levels: at least two distinct integers ℓ ≥ 0 (Δ = T 2^-ℓ)."""
+    if isinstance(levels, (str, bytes)) or not hasattr(levels, "__iter__"):
+        raise TypeError(f"`levels` must be a sequence of integers ℓ (steps T 2^-ℓ), got {levels!r}; e.g. range(3, 9).")
+    levels = list(levels)
+    for level in levels:
+        if isinstance(level, bool) or not isinstance(level, numbers.Integral) or level < 0:
+            raise ValueError(
+                f"`levels` must hold non-negative integers ℓ (steps T 2^-ℓ), got {level!r} in {levels!r}; "
+                "e.g. levels=range(3, 9)."
+            )
+    levels = [int(level) for level in levels]
+    if len(levels) < 2 or len(set(levels)) != len(levels):
+        raise ValueError(f"`levels` must hold at least two distinct integers, got {levels!r}.")
+    return levels
