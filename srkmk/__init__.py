@@ -11,10 +11,14 @@ The flat public namespace; see the modules for details:
 * :mod:`srkmk.levy` — iterated integrals and Lévy areas (Mrongowius–Rößler)
 * :mod:`srkmk.brownian` — shared Brownian increments and exact aggregation
 * :mod:`srkmk.convergence` — strong-convergence studies with error bars
+* :mod:`srkmk.ensemble` — chunks on executors and dask clusters; exact expectations
+* :mod:`srkmk.weak` — weak-convergence studies with Monte Carlo error bars
 * :mod:`srkmk.models` — the underwater vehicle of Sec. 4; Brownian motion on S²
 """
 from .actions import Action, isospectral, left_multiplication, rotation, se3_dual, translation
 from .brownian import BrownianPaths, Increments
+from .ensemble import Statistics, expectation
+from .weak import WeakConvergence, WeakStudy, weak_convergence
 from .convergence import ConvergenceStudy, SchemeConvergence, bootstrap_orders, fit_order, strong_convergence
 from .integrate import DEFAULT_Q, DEFAULT_Q_SEVERAL_NOISES, Solver, Stepper, TableauPlan, simulate, solve, sri_step
 from .levy import LEVY_AREA_METHODS, iterated_integrals, mr_areas, mr_terms
@@ -29,6 +33,7 @@ from .tableaux import EM, SCHEMES, SRI2, SRIW1, SRITableau, get_scheme
 __all__ = [
     "Action", "isospectral", "left_multiplication", "rotation", "se3_dual", "translation",
     "BrownianPaths", "Increments",
+    "Statistics", "expectation", "WeakConvergence", "WeakStudy", "weak_convergence",
     "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order", "strong_convergence",
     "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "Solver", "Stepper", "TableauPlan", "simulate", "solve", "sri_step",
     "LEVY_AREA_METHODS", "iterated_integrals", "mr_areas", "mr_terms",

@@ -31,8 +31,8 @@ class ChunkTask:
     factors : list of int
         Each run's coarsening ratio of the Brownian path's fine grid.
     brownian : BrownianPaths
-    y0 : ndarray, shape (n_paths, *state_shape)
-        Initial states (possibly a broadcast view).
+    y0 : ndarray, shape state_shape or (n_paths, *state_shape)
+        The initial state of every path, or one per path.
     block : int
         Fine steps per block of increments.
     I10, areas : bool
@@ -65,7 +65,11 @@ class ChunkTask:
     def run(self, paths: range, on_block: Callable | None = None):
         """Integrate the paths of one chunk; return per run the final states or trajectories
         (or ``reduce`` of them)."""
-        ys = [np.array(self.y0[paths.start:paths.stop]) for _ in self.steppers]
+        shape = self.steppers[0].sde.state_shape
+        if self.y0.shape == shape:
+            ys = [np.array(np.broadcast_to(self.y0, (len(paths),) + shape)) for _ in self.steppers]
+        else:
+            ys = [np.array(self.y0[paths.start:paths.stop]) for _ in self.steppers]
         trajectories = []
         if self.save_trajectory:
             for y, factor in zip(ys, self.factors):

@@ -226,6 +226,37 @@ def work_precision() -> None:
         print(f"  error {target:.0e}: " + ";  ".join(cells) + " (SRK1.5 timed with the numpy baseline)")
 
 
+def ensemble(n_paths: int = 10**6, level: int = 6) -> None:
+    """E[y_T] over ``n_paths`` paths of gSRK1.5: one worker in this process against two workers of a
+    dask LocalCluster (processes), each warmed up first."""
+    from distributed import Client, LocalCluster
+
+    from .ensemble import expectation
+
+    sde, y0 = auv_sde(), initial_value()
+    runs = [(SRKMK["gSRK1.5"], 2**level)]
+
+    def run(paths, **options):
+        return expectation(sde, y0, runs, BrownianPaths(paths, 1, 1.0, 2**level, seed=5), lambda y: y, **options)
+
+    run(1000, workers=1)
+    start = time.perf_counter()
+    serial = run(n_paths, workers=1)
+    one = time.perf_counter() - start
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        run(20_000, executor=client)
+        start = time.perf_counter()
+        parallel = run(n_paths, executor=client)
+        two = time.perf_counter() - start
+    assert serial[0] == parallel[0], "the cluster's result must equal the serial one bit for bit"
+    cost = one / (n_paths * 2**level)
+    print(f"  {n_paths:.0e} paths x 2^{level} steps, E[y_T]: 1 worker {one:.1f} s, 2 workers {two:.1f} s "
+          f"(parallel efficiency {one / (2 * two):.0%}; results bit-identical)")
+    print(f"  {cost * 1e9:.0f} ns per path-step; 10^8 paths of 2^{level} steps in 10 minutes need about "
+          f"{1e8 * 2**level * cost / 600:.0f} such cores")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--paths", type=int, default=1000, help="paths per run (default 1000)")
@@ -251,9 +282,7 @@ def main(argv=None) -> None:
     if args.work_precision:
         work_precision()
     if args.ensemble:
-        from .ensemble import benchmark_ensemble
-
-        benchmark_ensemble()
+        ensemble()
     print(f"peak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10:.0f} MB")
 
 

@@ -427,10 +427,9 @@ class Stepper:
 
 
 def _initial_state(y0, state_shape: tuple[int, ...], n_paths: int) -> np.ndarray:
+    """``y0`` checked: one state (state_shape) for every path, or one per path."""
     y0 = check.finite_array("y0", y0)
-    if y0.shape == state_shape:
-        return np.broadcast_to(y0, (n_paths,) + state_shape)
-    if y0.shape == (n_paths,) + state_shape:
+    if y0.shape == state_shape or y0.shape == (n_paths,) + state_shape:
         return y0
     raise ValueError(
         f"`y0` must have shape {state_shape} or (n_paths, *state_shape) = {(n_paths,) + state_shape}, "
@@ -481,7 +480,8 @@ def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_path
     if not isinstance(save_trajectory, bool):
         raise TypeError(f"`save_trajectory` must be True or False, got {save_trajectory!r}.")
     state = _initial_state(y0, sde.state_shape, brownian.n_paths)
-    sde.check_maps(np.ascontiguousarray(state[: min(4, brownian.n_paths)]))
+    probe = np.broadcast_to(state, (brownian.n_paths,) + sde.state_shape)[: min(4, brownian.n_paths)]
+    sde.check_maps(np.ascontiguousarray(probe))
     steppers = [Stepper(solver, sde) for solver, _ in runs]
     factors = [brownian.n_steps // steps for _, steps in runs]
     m = sde.n_noise
@@ -562,6 +562,10 @@ def simulate(
         Per run, the final states (n_paths, *state_shape), or with ``save_trajectory``
         the trajectories (n_steps + 1, n_paths, *state_shape).
     """
+    if chunk_paths is None and executor is not None:
+        from .ensemble import default_chunk
+
+        chunk_paths = default_chunk(_check_runs(runs, brownian.n_steps), brownian, executor)
     task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers,
                      save_trajectory=save_trajectory)
     n_paths = brownian.n_paths

@@ -54,6 +54,8 @@ class SRITableau:
         Short name used by :func:`get_scheme`.
     strong_order : float
         Strong order of convergence for the noise class in ``noise``.
+    weak_order : float
+        Weak order of convergence for smooth functionals, as claimed by the source.
     noise : str
         ``"general"`` (any number m of noises, in the general form for m > 1) or
         ``"scalar"`` (m = 1 only).
@@ -66,6 +68,7 @@ class SRITableau:
 
     name: str
     strong_order: float
+    weak_order: float
     noise: str
     citation: str
     A0: np.ndarray
@@ -142,6 +145,7 @@ def _vector(*values) -> np.ndarray:
 EM = SRITableau(
     name="EM",
     strong_order=0.5,
+    weak_order=1.0,
     noise="general",
     citation="Euler–Maruyama; Kloeden & Platen (1992), Sec. 10.2.",
     A0=_matrix(1, {}), A1=_matrix(1, {}), B0=_matrix(1, {}), B1=_matrix(1, {}),
@@ -152,6 +156,7 @@ EM = SRITableau(
 SRI2 = SRITableau(
     name="SRI2",
     strong_order=1.0,
+    weak_order=1.0,
     noise="general",
     citation="Rößler (2010), SIAM J. Numer. Anal. 48(3), 922–952: the strong order 1.0 SRI scheme SRI2, "
     "in its scalar-noise form for m = 1 and its general-noise form for m > 1.",
@@ -169,9 +174,10 @@ SRI2 = SRITableau(
 SRIW1 = SRITableau(
     name="SRIW1",
     strong_order=1.5,
+    weak_order=2.0,
     noise="scalar",
     citation="Rößler (2010), SIAM J. Numer. Anal. 48(3), 922–952: the strong order 1.5 scheme "
-    "SRI1W1; coefficients as in StochasticDiffEq.jl constructSRIW1.",
+    "SRI1W1 (weak order 2, the 'W'); coefficients as in StochasticDiffEq.jl constructSRIW1.",
     A0=_matrix(4, {(2, 1): Fr(3, 4)}),
     A1=_matrix(4, {(2, 1): Fr(1, 4), (3, 1): Fr(1), (4, 3): Fr(1, 4)}),
     B0=_matrix(4, {(2, 1): Fr(3, 2)}),

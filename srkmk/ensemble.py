@@ -1,0 +1,291 @@
+"""Monte Carlo at scale: chunks of paths on an executor or a dask cluster, and statistics
+reduced on the workers, bit-identical to a serial run.
+
+* ``executor=`` in :func:`srkmk.simulate`, :func:`expectation` and the convergence studies
+  runs the chunks on a ``concurrent.futures.Executor`` or on a ``dask.distributed.Client``.
+  The problem (SDE, initial value, runs, Brownian path) is shipped once per worker — scattered
+  to a dask cluster, serialised once for a process pool — and planned there once; each task
+  then only names its paths. Chunks are submitted in a bounded window, not all at once.
+* Results are bit-identical for any executor, number of workers, chunking and completion
+  order: every path has its own random stream and is integrated by the same arithmetic, and
+  the statistics are merged exactly (:class:`Statistics`), so the order of merging is irrelevant.
+* Numba kernels are compiled once per worker process and then read from the on-disk cache.
+"""
+from __future__ import annotations
+
+import os
+import uuid
+from collections import OrderedDict
+from concurrent.futures import FIRST_COMPLETED, Executor, ThreadPoolExecutor, wait
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from . import _validation as check
+from ._runner import ChunkTask, progress_bar
+
+# --- exact sums -----------------------------------------------------------------------------------
+
+_SHIFT = 1127  # a double is M · 2^E with |M| < 2^53 and E ≥ −1127: sums are integers in units of 2^-1127
+_HALF = 2**27
+
+
+def _exact_sums(x: np.ndarray) -> list[int]:
+    """Exact Σ_p x[p, j] for each column j, as Python integers in units of 2^-1127."""
+    mantissa, exponent = np.frexp(x)  # x = mantissa · 2^exponent, 0.5 ≤ |mantissa| < 1
+    M = (mantissa * 2.0**53).astype(np.int64)  # exact
+    E = exponent.astype(np.int64) - 53 + _SHIFT
+    sums = []
+    for j in range(x.shape[1]):
+        order = np.argsort(E[:, j], kind="stable")
+        e, m = E[order, j], M[order, j]
+        starts = np.flatnonzero(np.r_[True, e[1:] != e[:-1]])
+        # split |M| < 2^53 into 27-bit halves so that int64 sums of ≤ 2^36 terms cannot overflow
+        high, low = np.add.reduceat(m // _HALF, starts), np.add.reduceat(m % _HALF, starts)
+        sums.append(sum((int(a) * _HALF + int(b)) << int(k) for a, b, k in zip(high, low, e[starts])))
+    return sums
+
+
+def _exact_squares(x: np.ndarray) -> list[int]:
+    """Exact Σ_p x[p, j]² per column: x² = a² + 2ab + b² with x = a + b split into 26-bit halves
+    (Veltkamp), three products that a double holds exactly."""
+    c = x * (2.0**27 + 1.0)
+    a = c - (c - x)
+    b = x - a
+    return [s + t + u for s, t, u in zip(_exact_sums(a * a), _exact_sums(2.0 * a * b), _exact_sums(b * b))]
+
+
+@dataclass(frozen=True)
+class Statistics:
+    """Count, exact sum and exact sum of squares of per-path values; merging is exact.
+
+    Built with :meth:`of` from values (paths, *shape) and combined with ``+``; because the
+    sums are exact integers, any grouping and any order of merging give the same result, and
+    :attr:`mean` and :attr:`variance` are the correctly rounded sample mean and variance.
+
+    Attributes
+    ----------
+    count : int
+    shape : tuple of int
+        Shape of one value.
+    sums, squares : tuple of int
+        Σ x and Σ x² per entry, in units of 2^-1127 (flattened).
+    """
+
+    count: int
+    shape: tuple
+    sums: tuple
+    squares: tuple
+
+    @classmethod
+    def of(cls, values) -> Statistics:
+        """The statistics of ``values`` (paths, *shape), which must be finite."""
+        values = check.finite_array("values", values)
+        if values.ndim == 0 or values.shape[0] == 0:
+            raise ValueError(f"`values` must have a leading paths axis with at least one path, got {values.shape}.")
+        flat = values.reshape(values.shape[0], -1)
+        return cls(values.shape[0], values.shape[1:], tuple(_exact_sums(flat)), tuple(_exact_squares(flat)))
+
+    def __add__(self, other: Statistics) -> Statistics:
+        if not isinstance(other, Statistics) or other.shape != self.shape:
+            raise ValueError(f"can only merge Statistics of the same shape {self.shape}, got {other!r}.")
+        return Statistics(self.count + other.count, self.shape,
+                          tuple(a + b for a, b in zip(self.sums, other.sums)),
+                          tuple(a + b for a, b in zip(self.squares, other.squares)))
+
+    @property
+    def mean(self) -> np.ndarray:
+        """The correctly rounded sample mean, shape ``shape``."""
+        scale = self.count << _SHIFT
+        return np.array([float(Fraction(s, scale)) for s in self.sums]).reshape(self.shape)
+
+    @property
+    def variance(self) -> np.ndarray:
+        """The correctly rounded sample variance (divisor count − 1), shape ``shape``."""
+        n = self.count
+        if n < 2:
+            return np.full(self.shape, np.nan)
+        scale = 1 << _SHIFT
+        # (Σx² − (Σx)²/n)/(n − 1) with Σx = s/B, Σx² = q/B: (q B n − s²) / (B² n (n − 1))
+        return np.array([float(Fraction(q * scale * n - s * s, scale * scale * n * (n - 1)))
+                         for s, q in zip(self.sums, self.squares)]).reshape(self.shape)
+
+    def half_width(self, z: float = 1.96) -> np.ndarray:
+        """z · √(variance/count): the half-width of the normal confidence interval of the mean."""
+        return z * np.sqrt(self.variance / self.count)
+
+
+# --- running chunks on executors ------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Recipe:
+    """What a worker needs to plan a simulation itself: shipped once, planned once per worker."""
+
+    token: str
+    sde: object
+    y0: np.ndarray
+    runs: list
+    brownian: object
+    chunk_paths: int
+    save_trajectory: bool
+    reduce: object
+
+    def task(self) -> ChunkTask:
+        from .integrate import plan_task
+
+        return plan_task(self.sde, self.y0, self.runs, self.brownian, chunk_paths=self.chunk_paths,
+                         save_trajectory=self.save_trajectory, reduce=self.reduce)
+
+
+_PLANNED: OrderedDict = OrderedDict()  # this process's planned tasks, by recipe token
+
+
+def _planned(recipe: Recipe) -> ChunkTask:
+    task = _PLANNED.get(recipe.token)
+    if task is None:
+        task = _PLANNED[recipe.token] = recipe.task()
+        while len(_PLANNED) > 4:
+            _PLANNED.popitem(last=False)
+    return task
+
+
+def run_recipe(recipe: Recipe, start: int, stop: int):
+    """Run the chunk ``range(start, stop)`` of a recipe (the function every remote task calls)."""
+    return _planned(recipe).run(range(start, stop))
+
+
+def _run_blob(blob: bytes, token: str, start: int, stop: int):
+    task = _PLANNED.get(token)
+    if task is None:
+        import cloudpickle
+
+        task = _planned(cloudpickle.loads(blob))
+    return task.run(range(start, stop))
+
+
+def _is_dask_client(executor) -> bool:
+    return type(executor).__module__.split(".")[0] == "distributed" and hasattr(executor, "scatter")
+
+
+def executor_workers(executor) -> int:
+    """The number of workers (threads) of an executor or dask client."""
+    if _is_dask_client(executor):
+        return max(1, sum(executor.nthreads().values()))
+    return max(1, getattr(executor, "_max_workers", os.cpu_count() or 1))
+
+
+def run_on_executor(task: ChunkTask, chunks: list[range], executor, progress):
+    """Yield ``(paths, result)`` for every chunk in order, computed on ``executor``."""
+    if isinstance(executor, ThreadPoolExecutor):
+        submit = lambda paths: executor.submit(task.run, paths)  # noqa: E731  (no pickling for threads)
+        yield from _windowed(submit, chunks, executor_workers(executor), progress, wait_first=wait)
+        return
+    recipe = Recipe(uuid.uuid4().hex, task.steppers[0].sde, task.y0, [(s.solver, task.brownian.n_steps // f)
+                    for s, f in zip(task.steppers, task.factors)], task.brownian, task.chunk_paths,
+                    task.save_trajectory, task.reduce)
+    if _is_dask_client(executor):
+        from distributed import wait as dask_wait
+
+        shipped = executor.scatter(recipe, broadcast=True, hash=False)
+
+        def submit(paths):
+            return executor.submit(run_recipe, shipped, paths.start, paths.stop, pure=False)
+
+        yield from _windowed(submit, chunks, executor_workers(executor), progress, wait_first=dask_wait)
+        return
+    if not isinstance(executor, Executor):
+        raise TypeError(
+            f"`executor` must be a concurrent.futures.Executor or a dask.distributed.Client, "
+            f"got {type(executor).__name__}."
+        )
+    import cloudpickle
+
+    blob = cloudpickle.dumps(recipe)
+
+    def submit(paths):
+        return executor.submit(_run_blob, blob, recipe.token, paths.start, paths.stop)
+
+    yield from _windowed(submit, chunks, executor_workers(executor), progress, wait_first=wait)
+
+
+def _windowed(submit, chunks, workers, progress, wait_first):
+    """Keep at most 4 × workers chunks in flight; yield finished ones in chunk order."""
+    bar = progress_bar(progress, len(chunks), unit="chunk")
+    pending, finished, next_index = {}, {}, 0
+
+    def collect():
+        for future in wait_first(list(pending), return_when=FIRST_COMPLETED).done:
+            finished[pending.pop(future)] = future.result()
+            bar.update(1)
+
+    try:
+        for index, paths in enumerate(chunks):
+            pending[submit(paths)] = index
+            while len(pending) >= 4 * workers or (index == len(chunks) - 1 and pending):
+                collect()
+                while next_index in finished:
+                    yield chunks[next_index], finished.pop(next_index)
+                    next_index += 1
+    finally:
+        bar.close()
+        for future in pending:
+            future.cancel()
+
+
+# --- expectations ---------------------------------------------------------------------------------
+
+class _Reduce:
+    """Per chunk: Statistics of phi(final states) for every run (a picklable callable)."""
+
+    def __init__(self, phi):
+        self.phi = phi
+
+    def __call__(self, finals):
+        return [Statistics.of(self.phi(y)) for y in finals]
+
+
+def expectation(sde, y0, runs, brownian, phi, *, chunk_paths=None, workers=None, executor=None,
+                progress=False) -> list[Statistics]:
+    """E[φ(y_T)] for several runs on the same Brownian paths, reduced chunk by chunk.
+
+    Workers send back only :class:`Statistics` (exact sums), never the paths, so the memory
+    on the client is O(size of φ), whatever the number of paths; the result is bit-identical
+    for any executor, chunking or completion order.
+
+    Parameters
+    ----------
+    sde, y0, runs, brownian
+        As in :func:`srkmk.simulate`.
+    phi : callable ``(paths, *state_shape) -> (paths, *shape)``
+        The functional, applied to the final states of each run on the worker.
+    chunk_paths, workers, executor, progress
+        As in :func:`srkmk.simulate`; with an executor the default chunk holds about 0.5 s
+        of work.
+
+    Returns
+    -------
+    list of Statistics
+        One per run: ``mean``, ``variance``, ``half_width()``.
+    """
+    from .integrate import plan_task
+    from ._runner import run_chunks
+
+    if not callable(phi):
+        raise TypeError(f"`phi` must be a callable (paths, *state_shape) -> (paths, ...), got {phi!r}.")
+    if chunk_paths is None and executor is not None:
+        chunk_paths = default_chunk(runs, brownian, executor)
+    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers, reduce=_Reduce(phi))
+    total = None
+    for _, chunk in run_chunks(task, workers=workers, executor=executor, progress=progress):
+        total = chunk if total is None else [a + b for a, b in zip(total, chunk)]
+    return total
+
+
+def default_chunk(runs, brownian, executor, seconds: float = 0.5, per_path_step: float = 1e-6) -> int:
+    """Paths per chunk for an executor: about ``seconds`` of work at ``per_path_step`` seconds
+    per path-step, between 64 and 50 000, and at least two chunks per worker."""
+    steps = sum(int(n) for _, n in runs)
+    by_time = int(seconds / (steps * per_path_step))
+    by_workers = -(-brownian.n_paths // (2 * executor_workers(executor)))
+    return max(64, min(50_000, by_time, by_workers))
