@@ -395,7 +395,7 @@ def se3_translation(w, u, b):
 
 @_helper
 def se3_dual_act_row(w, u, pi, p):
-    # Λ(exp(ω, u), (π, p)) = (Rπ + r × Rp, Rp), R = exp(ω̂), r = J u   (MATH §8)
+    # Λ(exp(ω, u), (π, p)) = (Rπ + r × Rp, Rp), R = exp(ω̂), r = J u   (paper Sec. 2.4, example 4)
     sinc, b = rotation_coefficients(w)
     Rp = rotate(sinc, b, w, p)
     return add3(rotate(sinc, b, w, pi), cross3(se3_translation(w, u, b), Rp)), Rp

@@ -171,7 +171,7 @@ def isospectral(n: int) -> Action:
 
 
 def _se3_dual_act(omega, y):
-    # Λ((R, r), (π, p)) = (Rπ + r × (Rp), Rp), with (R, r) = exp(Ω) in SE(3)   (MATH §8)
+    # Λ((R, r), (π, p)) = (Rπ + r × (Rp), Rp), with (R, r) = exp(Ω) in SE(3)   (paper Sec. 2.4, example 4)
     E = se3.exp(omega)
     R, r = E[..., :3, :3], E[..., :3, 3]
     Rpi = np.einsum("...ij,...j->...i", R, y[..., :3])
@@ -180,7 +180,7 @@ def _se3_dual_act(omega, y):
 
 
 def _se3_dual_generator(v, y):
-    # λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p)   (MATH §8)
+    # λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p)   (paper Sec. 2.4, example 4)
     w, u = np.ascontiguousarray(v[..., :3]), np.ascontiguousarray(v[..., 3:])
     pi, p = np.ascontiguousarray(y[..., :3]), np.ascontiguousarray(y[..., 3:])
     return np.concatenate([cross(w, pi) + cross(u, p), cross(w, p)], axis=-1)
