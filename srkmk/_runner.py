@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _validation as check
 from .brownian import BrownianPaths
 
 
@@ -62,14 +63,17 @@ class ChunkTask:
     def n_blocks(self) -> int:
         return self.brownian.n_steps // self.block
 
+    def initial_states(self, paths: range) -> np.ndarray:
+        """A fresh array of the initial states of ``paths``, shape (len(paths), *state_shape)."""
+        shape = self.steppers[0].sde.state_shape
+        if self.y0.shape == shape:
+            return np.array(np.broadcast_to(self.y0, (len(paths),) + shape))
+        return np.array(self.y0[paths.start:paths.stop])
+
     def run(self, paths: range, on_block: Callable | None = None):
         """Integrate the paths of one chunk; return per run the final states or trajectories
         (or ``reduce`` of them)."""
-        shape = self.steppers[0].sde.state_shape
-        if self.y0.shape == shape:
-            ys = [np.array(np.broadcast_to(self.y0, (len(paths),) + shape)) for _ in self.steppers]
-        else:
-            ys = [np.array(self.y0[paths.start:paths.stop]) for _ in self.steppers]
+        ys = [self.initial_states(paths) for _ in self.steppers]
         trajectories = []
         if self.save_trajectory:
             for y, factor in zip(ys, self.factors):
@@ -118,15 +122,25 @@ class _NoBar:
 
 def run_chunks(task: ChunkTask, *, workers: int | None = None, executor=None,
                progress=False) -> Iterator[tuple[range, object]]:
-    """Yield ``(paths, task.run(paths))`` for every chunk, in chunk order."""
+    """``(paths, task.run(paths))`` for every chunk, in chunk order; the arguments are checked at the call."""
+    if workers is not None:
+        check.positive_int("workers", workers)
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise TypeError(
+            f"`executor` must be a concurrent.futures.Executor or a dask.distributed.Client, got {executor!r}."
+        )
+    if not (isinstance(progress, bool) or progress is None or callable(getattr(progress, "write", None))):
+        raise TypeError(f"`progress` must be True, False or a text stream such as sys.stderr, got {progress!r}.")
+    return _chunk_results(task, workers, executor, progress)
+
+
+def _chunk_results(task, workers, executor, progress):
     chunks = task.chunks()
     if executor is not None:
         from .ensemble import run_on_executor
 
         yield from run_on_executor(task, chunks, executor, progress)
         return
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"`workers` must be a positive integer or None (all cores), got {workers!r}.")
     n_threads = min(workers or available_cores(), len(chunks))
     bar = progress_bar(progress, len(chunks) * task.n_blocks)
     try:

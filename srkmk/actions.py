@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _validation as check
 from .lie import LieAlgebra, abelian, cross, se3, so, so3
 
 #: The compiled action implementations: the algebra and the state shapes each one takes.
@@ -66,16 +67,16 @@ class Action:
     kernel: str | None = None
 
     def __post_init__(self):
-        if not isinstance(self.algebra, LieAlgebra):
-            raise TypeError(
-                f"`algebra` must be an srkmk LieAlgebra (e.g. srkmk.so3), got {type(self.algebra).__name__}."
-            )
+        if not isinstance(self.name, str):
+            raise TypeError(f"`name` must be a string that describes the action, got {self.name!r}.")
+        _algebra_argument("algebra", self.algebra)
         shape = self.state_shape
-        if not isinstance(shape, tuple) or not shape or not all(isinstance(n, int) and n > 0 for n in shape):
+        if not isinstance(shape, tuple) or not shape or not all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in shape):
             raise ValueError(f"`state_shape` must be a non-empty tuple of positive ints, got {shape!r}.")
-        for name in ("act", "generator"):
-            if not callable(getattr(self, name)):
-                raise TypeError(f"`{name}` must be callable, got {getattr(self, name)!r}.")
+        check.function("act", self.act, "(Ω (paths, d), y (paths, *state_shape)) -> (paths, *state_shape)")
+        check.function("generator", self.generator, "(v (paths, d), y) -> (paths, *state_shape)")
+        if self.generator_jvp is not None:
+            check.function("generator_jvp", self.generator_jvp, "(v, y, dy) -> (paths, *state_shape), or None")
         if self.kernel is not None and not (self.kernel in KERNELS
                                             and _kernel_fits(self.kernel, self.algebra, shape)):
             raise ValueError(
@@ -115,13 +116,11 @@ def left_multiplication(algebra: LieAlgebra, columns: int | None = None) -> Acti
     """
     algebra = _algebra_argument("algebra", algebra)
     n = algebra.matrix_size
-    k = n if columns is None else columns
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-        raise ValueError(f"`columns` must be a positive integer or None, got {columns!r}.")
+    k = n if columns is None else check.positive_int("columns", columns)
     return Action(
         name=f"left multiplication by exp({algebra.name})",
         algebra=algebra,
-        state_shape=(n, int(k)),
+        state_shape=(n, k),
         act=lambda omega, y: algebra.exp(omega) @ y,
         generator=lambda v, y: algebra.hat(v) @ y,
         generator_jvp=lambda v, y, dy: algebra.hat(v) @ dy,

@@ -30,18 +30,6 @@ from . import _validation as check
 from . import levy
 
 
-def _seed_sequence(seed) -> np.random.SeedSequence:
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if isinstance(seed, np.random.Generator):
-        return np.random.SeedSequence(int(seed.integers(2**63)))
-    if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0):
-        return np.random.SeedSequence(seed)
-    raise ValueError(
-        f"`seed` must be a non-negative int, a numpy SeedSequence or Generator, or None, got {seed!r}."
-    )
-
-
 def _group_sums(x: np.ndarray, factor: int) -> np.ndarray:
     """Sums of ``factor`` consecutive entries along axis 1, added left to right."""
     shape = (x.shape[0], x.shape[1] // factor, factor) + x.shape[2:]
@@ -68,13 +56,38 @@ class Increments:
     I10: np.ndarray | None = None
     area: np.ndarray | None = None
 
+    def __post_init__(self):
+        object.__setattr__(self, "h", check.positive_float("h", self.h))
+        dW = check.real_array("dW", self.dW, ndim=3)
+        object.__setattr__(self, "dW", dW)
+        if self.I10 is not None:
+            I10 = check.real_array("I10", self.I10)
+            if I10.shape != dW.shape:
+                raise ValueError(f"`I10` must have the shape of `dW`, (paths, steps, m) = {dW.shape}, got {I10.shape}.")
+            object.__setattr__(self, "I10", I10)
+        if self.area is not None:
+            area = check.real_array("area", self.area)
+            if area.shape != dW.shape + dW.shape[-1:]:
+                raise ValueError(
+                    f"`area` must have shape (paths, steps, m, m) = {dW.shape + dW.shape[-1:]}, got {area.shape}."
+                )
+            object.__setattr__(self, "area", area)
+
+    @classmethod
+    def _unchecked(cls, h: float, dW: np.ndarray, I10: np.ndarray | None, area: np.ndarray | None) -> Increments:
+        """Increments made by srkmk itself, consistent by construction: no checks in the inner loop."""
+        inc = object.__new__(cls)
+        for name, value in (("h", h), ("dW", dW), ("I10", I10), ("area", area)):
+            object.__setattr__(inc, name, value)
+        return inc
+
     @property
     def steps(self) -> int:
         return self.dW.shape[1]
 
     def iterated(self) -> np.ndarray:
         """I_(k,l) = ½ (ΔW_k ΔW_l − h δ_kl) + A_kl, shape (paths, steps, m, m)."""
-        return levy.iterated_integrals(self.dW, self.area, self.h)
+        return levy._iterated_integrals(self.dW, self.area, self.h)
 
     def coarsen(self, factor: int) -> Increments:
         """The increments on a grid ``factor`` times coarser, exactly (Chen's relation).
@@ -104,7 +117,7 @@ class Increments:
             cross = before[..., :, None] * fine[..., None, :]
             chen = (cross - np.swapaxes(cross, -1, -2)).reshape(self.area.shape)
             area = _group_sums(self.area + 0.5 * chen, factor)
-        return Increments(self.h * factor, dW, I10, area)
+        return Increments._unchecked(self.h * factor, dW, I10, area)
 
 
 class BrownianPaths:
@@ -140,8 +153,10 @@ class BrownianPaths:
         self.T = check.positive_float("T", T)
         self.n_steps = check.positive_int("n_steps", n_steps)
         self.h = self.T / self.n_steps
-        self._root = _seed_sequence(seed)
+        self._root = check.seed_sequence(seed)
         levy.levy_area_method(levy_area)
+        if n_terms is not None:
+            check.positive_int("n_terms", n_terms)
         if self.n_noise == 1:
             self.levy_area, self.n_terms = None, None
         else:
@@ -174,7 +189,7 @@ class BrownianPaths:
 
     def blocks(self, paths: range, block_steps: int, factors: Sequence[int] = (1,), *,
                I10: bool = False, areas: bool = True) -> Iterator[dict[int, Increments]]:
-        """Yield the increments of ``paths`` block by block in time, on several grids.
+        """The increments of ``paths`` block by block in time, on several grids (checked at the call).
 
         Parameters
         ----------
@@ -189,17 +204,23 @@ class BrownianPaths:
         areas : bool
             Form the Lévy areas (m > 1 with ``levy_area`` other than "commutative").
 
-        Yields
-        ------
-        dict of factor -> Increments
+        Returns
+        -------
+        iterator of dict of factor -> Increments
         """
         paths = self._check_paths(paths)
         block_steps = check.positive_int("block_steps", block_steps)
-        if self.n_steps % block_steps or any(block_steps % check.positive_int("factor", f) for f in factors):
+        if isinstance(factors, (str, bytes)) or not isinstance(factors, Sequence) or not factors:
+            raise TypeError(f"`factors` must be a non-empty sequence of positive integers, got {factors!r}.")
+        factors = [check.positive_int("factors", f) for f in factors]
+        if self.n_steps % block_steps or any(block_steps % f for f in factors):
             raise ValueError(
-                f"`block_steps` must divide n_steps={self.n_steps} and be a multiple of every factor "
+                f"`block_steps` must divide n_steps={self.n_steps} and be a multiple of every one of `factors` "
                 f"{sorted(factors)}, got {block_steps}; use powers of two."
             )
+        return self._blocks(paths, block_steps, factors, check.flag("I10", I10), check.flag("areas", areas))
+
+    def _blocks(self, paths, block_steps, factors, I10, areas):
         m, h = self.n_noise, self.h
         areas = areas and self.levy_area in ("mr", "resampled")
         streams = [self._stream(p) for p in paths]
@@ -213,7 +234,7 @@ class BrownianPaths:
             for k, stream in enumerate(streams):
                 z[k] = stream.standard_normal((block_steps, 2, m))
             dW = sqrt_h * z[:, :, 0]
-            fine = Increments(
+            fine = Increments._unchecked(
                 h, dW,
                 I10=0.5 * h * (dW + sqrt_h * z[:, :, 1] / np.sqrt(3.0)) if I10 else None,
                 area=self._areas(dW, h, self.n_terms, area_states) if areas else None,
@@ -222,7 +243,8 @@ class BrownianPaths:
             for f, states in resampled.items():
                 coarse = grids[f]
                 n = levy.mr_terms(m, coarse.h) if self.n_terms is None else self.n_terms
-                grids[f] = Increments(coarse.h, coarse.dW, coarse.I10, self._areas(coarse.dW, coarse.h, n, states))
+                grids[f] = Increments._unchecked(coarse.h, coarse.dW, coarse.I10,
+                                                  self._areas(coarse.dW, coarse.h, n, states))
             yield grids
 
     def _areas(self, dW: np.ndarray, h: float, n: int, states: np.ndarray) -> np.ndarray:
@@ -237,5 +259,8 @@ class BrownianPaths:
         Convenient for small problems and checks; large runs should iterate :meth:`blocks`.
         """
         paths = range(self.n_paths) if paths is None else paths
+        factor = check.positive_int("factor", factor)
+        if self.n_steps % factor:
+            raise ValueError(f"`factor` must divide the path's n_steps={self.n_steps}, got {factor}.")
         (grids,) = self.blocks(paths, self.n_steps, (factor,), I10=True)
         return grids[factor]

@@ -31,7 +31,13 @@ ORDER_TOLERANCE = 0.1
 def verdict(order_ci, claim: float, tolerance: float = ORDER_TOLERANCE) -> str:
     """"reproduces" if the interval ``order_ci`` lies within ``claim ± tolerance``,
     "does not reproduce" if it lies wholly outside, and "inconclusive" if it straddles an edge."""
-    lo, hi = order_ci
+    ci = check.real_array("order_ci", order_ci)
+    if ci.shape != (2,) or ci[0] > ci[1]:
+        raise ValueError(f"`order_ci` must be an interval [low, high] with low <= high, got {order_ci!r}.")
+    lo, hi = ci
+    if isinstance(claim, bool) or not isinstance(claim, numbers.Real) or not np.isfinite(claim):
+        raise ValueError(f"`claim` must be a finite real order, got {claim!r}.")
+    tolerance = check.positive_float("tolerance", tolerance)
     if claim - tolerance <= lo and hi <= claim + tolerance:
         return "reproduces"
     if hi < claim - tolerance or lo > claim + tolerance:
@@ -39,8 +45,27 @@ def verdict(order_ci, claim: float, tolerance: float = ORDER_TOLERANCE) -> str:
     return "inconclusive"
 
 
+def _positive_series(name: str, values, length: int | None = None) -> np.ndarray:
+    """``values`` checked: a 1-d array of positive finite numbers (of ``length``)."""
+    values = check.real_array(name, values, ndim=1)
+    if length is not None and values.shape != (length,):
+        raise ValueError(f"`{name}` must have one entry per step size in `dt` ({length}), got shape {values.shape}.")
+    if not (values > 0).all():
+        raise ValueError(f"`{name}` must be positive to fit a slope in log-log scale, got {values.tolist()}.")
+    return values
+
+
+def _step_sizes(dt) -> np.ndarray:
+    dt = _positive_series("dt", dt)
+    if len(set(dt.tolist())) < 2:
+        raise ValueError(f"`dt` must hold at least two distinct step sizes, got {dt.tolist()}.")
+    return dt
+
+
 def fit_order(dt: np.ndarray, errors: np.ndarray) -> float:
-    """Least-squares slope of log(errors) against log(dt)."""
+    """Least-squares slope of log(errors) against log(dt); both (L,), positive."""
+    dt = _step_sizes(dt)
+    errors = _positive_series("errors", errors, len(dt))
     return float(np.polyfit(np.log(dt), np.log(errors), 1)[0])
 
 
@@ -52,13 +77,28 @@ def bootstrap_orders(dt: np.ndarray, path_errors: np.ndarray, n_bootstrap: int =
     dt : ndarray, shape (L,)
     path_errors : ndarray, shape (paths, L)
         ‖y_ref(T) − y_h(T)‖ per path and step size.
+    n_bootstrap : int
+    seed : int, SeedSequence, Generator or None
     """
-    rng = np.random.default_rng(seed)
+    dt = _step_sizes(dt)
+    path_errors = check.real_array("path_errors", path_errors, ndim=2)
+    if path_errors.shape[1] != len(dt) or path_errors.shape[0] < 1 or (path_errors < 0).any():
+        raise ValueError(
+            f"`path_errors` must be non-negative, of shape (paths, {len(dt)}), one column per step size in `dt`, "
+            f"got shape {path_errors.shape}."
+        )
+    n_bootstrap = check.positive_int("n_bootstrap", n_bootstrap)
+    rng = np.random.default_rng(check.seed_sequence(seed))
     n = path_errors.shape[0]
     counts = rng.multinomial(n, np.full(n, 1.0 / n), size=n_bootstrap)  # (B, paths)
     means = counts @ path_errors / n  # (B, L)
+    return slopes(dt, means)
+
+
+def slopes(dt: np.ndarray, errors: np.ndarray) -> np.ndarray:
+    """Least-squares slopes of log(errors[b]) against log(dt) for every row b of ``errors`` (B, L)."""
     x = np.log(dt) - np.log(dt).mean()
-    logs = np.log(means)
+    logs = np.log(errors)
     return (logs - logs.mean(axis=1, keepdims=True)) @ x / (x @ x)
 
 
@@ -131,6 +171,8 @@ class ConvergenceStudy:
     def table(self, claims: dict | None = None) -> str:
         """A Markdown table: scheme, q, claimed order, fitted order [95% CI], error at the
         finest step, and the :func:`verdict` (``claims`` overrides the schemes' own orders)."""
+        if claims is not None and not isinstance(claims, dict):
+            raise TypeError(f"`claims` must be a dict of scheme label -> claimed order, or None; got {claims!r}.")
         rows = ["| scheme | q | claim | fitted order [95% CI] | error at finest Δ | verdict |",
                 "|---|---|---|---|---|---|"]
         for label, res in self.schemes.items():
@@ -204,7 +246,7 @@ def strong_convergence(
     ref_level = check.positive_int("ref_level", ref_level)
     if max(levels) >= ref_level:
         raise ValueError(
-            f"`ref_level` must exceed every level (max {max(levels)}), got {ref_level}; "
+            f"`ref_level` must exceed every one of `levels` (max {max(levels)}), got {ref_level}; "
             "the reference must be finer than the solutions it judges."
         )
     if not isinstance(solvers, dict) or not solvers or not all(isinstance(s, Solver) for s in solvers.values()):

@@ -81,7 +81,7 @@ class Statistics:
     @classmethod
     def of(cls, values) -> Statistics:
         """The statistics of ``values`` (paths, *shape), which must be finite."""
-        values = check.finite_array("values", values)
+        values = check.real_array("values", values)
         if values.ndim == 0 or values.shape[0] == 0:
             raise ValueError(f"`values` must have a leading paths axis with at least one path, got {values.shape}.")
         flat = values.reshape(values.shape[0], -1)
@@ -113,6 +113,7 @@ class Statistics:
 
     def half_width(self, z: float = 1.96) -> np.ndarray:
         """z · √(variance/count): the half-width of the normal confidence interval of the mean."""
+        z = check.positive_float("z", z)
         return z * np.sqrt(self.variance / self.count)
 
 
@@ -235,6 +236,26 @@ def _windowed(submit, chunks, workers, progress, wait_first):
 
 # --- expectations ---------------------------------------------------------------------------------
 
+def functional_values(phi, y: np.ndarray, where: str) -> np.ndarray:
+    """``phi(y)`` checked: a finite real array with one row per path; ``where`` names the states."""
+    value = np.asarray(phi(y))
+    if value.dtype.kind not in "biuf" or value.ndim == 0 or value.shape[0] != y.shape[0] \
+            or not np.isfinite(value).all():
+        got = "non-finite values" if value.dtype.kind in "biuf" and value.ndim else f"{value.dtype} {value.shape}"
+        raise ValueError(
+            f"`phi` must return a finite real array with one row per path, shape ({y.shape[0]}, ...), but at "
+            f"{where} it returned {got}; keep the leading paths axis of its argument."
+        )
+    return value.astype(float, copy=False)
+
+
+def check_functional(phi, task) -> tuple[int, ...]:
+    """Check ``phi`` at the first initial states of ``task``; return the shape of one value."""
+    if not callable(phi):
+        raise TypeError(f"`phi` must be a callable (paths, *state_shape) -> (paths, ...), got {phi!r}.")
+    return functional_values(phi, task.initial_states(range(min(4, task.brownian.n_paths))), "y0").shape[1:]
+
+
 class _Reduce:
     """Per chunk: Statistics of phi(final states) for every run (a picklable callable)."""
 
@@ -242,7 +263,7 @@ class _Reduce:
         self.phi = phi
 
     def __call__(self, finals):
-        return [Statistics.of(self.phi(y)) for y in finals]
+        return [Statistics.of(functional_values(self.phi, y, "the final states")) for y in finals]
 
 
 def expectation(sde, y0, runs, brownian, phi, *, chunk_paths=None, workers=None, executor=None,
@@ -271,11 +292,9 @@ def expectation(sde, y0, runs, brownian, phi, *, chunk_paths=None, workers=None,
     from .integrate import plan_task
     from ._runner import run_chunks
 
-    if not callable(phi):
-        raise TypeError(f"`phi` must be a callable (paths, *state_shape) -> (paths, ...), got {phi!r}.")
-    if chunk_paths is None and executor is not None:
-        chunk_paths = default_chunk(runs, brownian, executor)
-    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers, reduce=_Reduce(phi))
+    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers, executor=executor,
+                     reduce=_Reduce(phi))
+    check_functional(phi, task)
     total = None
     for _, chunk in run_chunks(task, workers=workers, executor=executor, progress=progress):
         total = chunk if total is None else [a + b for a, b in zip(total, chunk)]

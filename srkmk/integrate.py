@@ -11,6 +11,8 @@ time steps only. Both give the same numbers to rounding (``tests/test_fused.py``
 """
 from __future__ import annotations
 
+import numbers
+
 from collections.abc import Callable
 from dataclasses import dataclass
 from math import factorial
@@ -153,12 +155,43 @@ def sri_step(
     ndarray, shape (paths, D)
     """
     plan = TableauPlan.of(scheme)
+    check.function("drift", drift, "(paths, D) -> (paths, D)")
+    check.function("diffusion", diffusion, "(paths, D) -> (paths, D, m)")
+    if column is not None:
+        check.function("column", column, "(k, (paths, D)) -> (paths, D)")
+    x = check.real_array("x", x, ndim=2)
+    h = check.positive_float("h", h)
+    dW = check.real_array("dW", dW, ndim=2)
+    if dW.shape[0] != x.shape[0]:
+        raise ValueError(f"`dW` must have shape (paths, m) with paths = {x.shape[0]} as in `x`, got {dW.shape}.")
+    paths, m = dW.shape
+    if I10 is not None:
+        I10 = check.real_array("I10", I10)
+        if I10.shape != dW.shape:
+            raise ValueError(f"`I10` must have the shape of `dW`, {dW.shape}, got {I10.shape}.")
+    if I is not None:
+        I = check.real_array("I", I)
+        if I.shape != (paths, m, m):
+            raise ValueError(f"`I` must have shape (paths, m, m) = {(paths, m, m)}, got {I.shape}.")
+    if I is not None and column is None:
+        raise ValueError("`column` is required by the general-noise form (when `I` is given).")
+    if at_x is None:
+        at_x = drift(x), diffusion(x)
+    for name, value, shape in (("drift", at_x[0], x.shape), ("diffusion", at_x[1], x.shape + (m,))):
+        if np.shape(value) != shape:
+            raise ValueError(
+                f"`{name}` returned shape {np.shape(value)} at `x` {x.shape} with `dW` {dW.shape}; it must "
+                f"return {shape}, (paths, D) for the drift and (paths, D, m) for the diffusion."
+            )
+    if plan.tableau.needs_I10 and I is None and I10 is None:
+        raise ValueError(f"`I10` is required by scheme {plan.tableau.name!r}; pass I_(1,0) increments.")
+    return _sri_step(plan, drift, diffusion, x, h, dW, I10, I, at_x=at_x, column=column)
+
+
+def _sri_step(plan, drift, diffusion, x, h, dW, I10, I, *, at_x=None, column=None):
+    """:func:`sri_step` on checked arguments, for the integrator's inner loop."""
     t = plan.tableau
     general = I is not None
-    if general and column is None:
-        raise ValueError("`column` is required by the general-noise form (when `I` is given).")
-    if t.needs_I10 and not general and I10 is None:
-        raise ValueError(f"`I10` is required by scheme {t.name!r}; pass I_(1,0) increments.")
     sqrt_h = float(np.sqrt(h))
     ax, bx = at_x if at_x is not None else (None, None)
     a_vals: list[np.ndarray | None] = [None] * t.stages
@@ -302,6 +335,8 @@ class Stepper:
     """
 
     def __init__(self, solver: Solver, sde: ManifoldSDE):
+        check.instance("solver", solver, Solver, "srkmk.Solver('SRI2')")
+        check.instance("sde", sde, ManifoldSDE, "srkmk.auv_sde()")
         tableau, m = solver.scheme, sde.n_noise
         tableau.check_noise(m)
         self.solver, self.sde = solver, sde
@@ -341,6 +376,21 @@ class Stepper:
 
         ``where`` = (path indices, index of the block's first step), for error messages.
         """
+        y = check.real_array("y", y)
+        shape = self.sde.state_shape
+        if y.ndim == 0 or y.shape[1:] != shape:
+            raise ValueError(f"`y` must have shape (paths, *state_shape) = (paths, *{shape}), got {y.shape}.")
+        check.instance("inc", inc, Increments, "BrownianPaths(...).increments()")
+        if inc.dW.shape[0] != y.shape[0] or inc.dW.shape[2] != self.sde.n_noise or (self.uses_I10 and inc.I10 is None):
+            raise ValueError(
+                f"`inc` must hold increments (paths, steps, m) for the {y.shape[0]} paths of `y` and m = "
+                f"{self.sde.n_noise}{' with I10' if self.uses_I10 else ''}, got dW of shape {inc.dW.shape}"
+                f"{' and no I10' if self.uses_I10 and inc.I10 is None else ''}."
+            )
+        if trajectory is not None and (not isinstance(trajectory, np.ndarray)
+                                       or trajectory.shape != (inc.steps,) + y.shape):
+            raise ValueError(f"`trajectory` must be an array of shape (steps, *y.shape) = "
+                             f"{(inc.steps,) + y.shape}, or None; got {getattr(trajectory, 'shape', trajectory)}.")
         if self.fused is not None:
             return self._advance_fused(y, inc, trajectory, where)
         with np.errstate(over="ignore", invalid="ignore"):  # a non-finite state is reported below
@@ -350,8 +400,8 @@ class Stepper:
         for n in range(inc.steps):
             I = None
             if self.uses_iterated:
-                I = levy.iterated_integrals(inc.dW[:, n], None if inc.area is None else inc.area[:, n], inc.h)
-            y = self.step(y, inc.h, inc.dW[:, n], inc.I10[:, n] if self.uses_I10 else None, I)
+                I = levy._iterated_integrals(inc.dW[:, n], None if inc.area is None else inc.area[:, n], inc.h)
+            y = self._step(y, inc.h, inc.dW[:, n], inc.I10[:, n] if self.uses_I10 else None, I)
             finite = np.isfinite(y.reshape(y.shape[0], -1)).all(axis=1)
             if not finite.all():
                 self._raise_nonfinite(np.flatnonzero(~finite), n, inc.h, where)
@@ -360,13 +410,37 @@ class Stepper:
         return y
 
     def step(self, y: np.ndarray, h: float, dW: np.ndarray, I10=None, I=None) -> np.ndarray:
-        """One step of the vectorised numpy path: y (paths, *state_shape) -> next states."""
+        """One step of the vectorised numpy path from the states ``y`` (paths, *state_shape).
+
+        ``dW`` is (paths, m); ``I10`` (paths, m) is required when ``uses_I10`` and the
+        double integrals ``I`` (paths, m, m) when ``uses_iterated``.
+        """
+        sde = self.sde
+        y = check.real_array("y", y, sde.state_shape)
+        if y.shape[1:] != sde.state_shape:
+            raise ValueError(f"`y` must have shape (paths, *state_shape) = (paths, *{sde.state_shape}), got {y.shape}.")
+        h = check.positive_float("h", h)
+        shape = (y.shape[0], sde.n_noise)
+        dW = check.real_array("dW", dW)
+        if dW.shape != shape:
+            raise ValueError(f"`dW` must have shape (paths, m) = {shape}, got {dW.shape}.")
+        if self.uses_I10:
+            I10 = check.real_array("I10", I10)
+            if I10.shape != shape:
+                raise ValueError(f"`I10` must have shape (paths, m) = {shape}, got {I10.shape}.")
+        if self.uses_iterated:
+            I = check.real_array("I", I)
+            if I.shape != shape + (sde.n_noise,):
+                raise ValueError(f"`I` must have shape (paths, m, m) = {shape + (sde.n_noise,)}, got {I.shape}.")
+        return self._step(y, h, dW, I10 if self.uses_I10 else None, I if self.uses_iterated else None)
+
+    def _step(self, y, h, dW, I10, I):
         sde, plan = self.sde, self.plan
         if self.lie is not None:
             # Algorithm 3.1: one SRI step for Ω from Ω = 0, then y_{n+1} = λ(Ω_1, y_n).
             lie = self.lie
             x = np.zeros((y.shape[0], sde.action.algebra.dim))
-            omega = sri_step(plan, lambda om: lie.drift(om, y), lambda om: lie.diffusion(om, y), x, h, dW, I10, I,
+            omega = _sri_step(plan, lambda om: lie.drift(om, y), lambda om: lie.diffusion(om, y), x, h, dW, I10, I,
                              at_x=lie.at_zero(y), column=lambda k, om: lie.column(k, om, y))
             return sde.action.act(omega, y)
         shape, m = sde.state_shape, sde.n_noise
@@ -375,7 +449,7 @@ class Stepper:
         def unflat(x):
             return x.reshape((-1,) + shape)
 
-        x = sri_step(plan,
+        x = _sri_step(plan,
                      lambda x: sde.ambient_drift(unflat(x)).reshape(-1, size),
                      lambda x: sde.ambient_diffusion(unflat(x)).reshape(-1, size, m),
                      y.reshape(-1, size), h, dW, I10, I,
@@ -428,7 +502,7 @@ class Stepper:
 
 def _initial_state(y0, state_shape: tuple[int, ...], n_paths: int) -> np.ndarray:
     """``y0`` checked: one state (state_shape) for every path, or one per path."""
-    y0 = check.finite_array("y0", y0)
+    y0 = check.real_array("y0", y0)
     if y0.shape == state_shape or y0.shape == (n_paths,) + state_shape:
         return y0
     raise ValueError(
@@ -448,18 +522,18 @@ def _check_runs(runs, n_steps: int) -> list[tuple[Solver, int]]:
     for run in runs:
         if not (isinstance(run, (tuple, list)) and len(run) == 2 and isinstance(run[0], Solver)):
             raise TypeError(f"`runs` must hold (Solver, n_steps) pairs, got {run!r}.")
-        steps = check.positive_int("n_steps", run[1])
-        if n_steps % steps:
+        steps = run[1]
+        if isinstance(steps, bool) or not isinstance(steps, numbers.Integral) or steps < 1 or n_steps % steps:
             raise ValueError(
-                f"every run's `n_steps` must divide the Brownian path's {n_steps} fine steps, got {steps}; "
-                "use powers of two."
+                f"`runs` must give each solver a number of steps that divides the Brownian path's {n_steps} "
+                f"fine steps, got {steps!r}; use powers of two."
             )
         checked.append((run[0], steps))
     return checked
 
 
 def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_paths=None, workers=None,
-              save_trajectory: bool = False, reduce: Callable | None = None) -> ChunkTask:
+              executor=None, save_trajectory: bool = False, reduce: Callable | None = None) -> ChunkTask:
     """Validate a simulation and plan it once: what every chunk of paths then runs.
 
     Shared by :func:`simulate` and :func:`srkmk.expectation`; see :func:`simulate`.
@@ -480,16 +554,18 @@ def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_path
     if not isinstance(save_trajectory, bool):
         raise TypeError(f"`save_trajectory` must be True or False, got {save_trajectory!r}.")
     state = _initial_state(y0, sde.state_shape, brownian.n_paths)
-    probe = np.broadcast_to(state, (brownian.n_paths,) + sde.state_shape)[: min(4, brownian.n_paths)]
-    sde.check_maps(np.ascontiguousarray(probe))
     steppers = [Stepper(solver, sde) for solver, _ in runs]
     factors = [brownian.n_steps // steps for _, steps in runs]
     m = sde.n_noise
-    if chunk_paths is None:  # at most 1000 paths, and at least one chunk per worker
+    if chunk_paths is None and executor is not None:
+        from .ensemble import default_chunk
+
+        chunk_paths = default_chunk(runs, brownian, executor)
+    elif chunk_paths is None:  # at most 1000 paths, and at least one chunk per worker
         n_workers = available_cores() if workers is None else check.positive_int("workers", workers)
         chunk_paths = min(1000, -(-brownian.n_paths // n_workers))
     chunk_paths = check.positive_int("chunk_paths", chunk_paths)
-    return ChunkTask(
+    task = ChunkTask(
         steppers=steppers,
         factors=factors,
         brownian=brownian,
@@ -501,6 +577,8 @@ def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_path
         save_trajectory=save_trajectory,
         reduce=reduce,
     )
+    sde.check_maps(task.initial_states(range(min(4, brownian.n_paths))))
+    return task
 
 
 def _block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, budget: int = 2**23) -> int:
@@ -562,11 +640,7 @@ def simulate(
         Per run, the final states (n_paths, *state_shape), or with ``save_trajectory``
         the trajectories (n_steps + 1, n_paths, *state_shape).
     """
-    if chunk_paths is None and executor is not None:
-        from .ensemble import default_chunk
-
-        chunk_paths = default_chunk(_check_runs(runs, brownian.n_steps), brownian, executor)
-    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers,
+    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers, executor=executor,
                      save_trajectory=save_trajectory)
     n_paths = brownian.n_paths
     results = []

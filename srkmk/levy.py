@@ -51,6 +51,7 @@ LEVY_AREA_METHODS = {
 
 def mr_terms(m: int, h: float) -> int:
     """Fourier terms n for a root-mean-square area error ≤ h^{3/2}: n = ⌈√m / (√12 π √h)⌉ ≥ 1."""
+    m, h = check.positive_int("m", m), check.positive_float("h", h)
     return max(1, math.ceil(math.sqrt(m) / (math.sqrt(12.0) * math.pi * math.sqrt(h))))
 
 
@@ -107,13 +108,19 @@ def mr_areas(xi: np.ndarray, normals: np.ndarray, n: int, h: float) -> np.ndarra
     ndarray, shape (..., m, m)
         Antisymmetric areas A.
     """
+    xi = check.real_array("xi", xi)
+    normals = check.real_array("normals", normals)
+    n, h = check.positive_int("n", n), check.positive_float("h", h)
+    if xi.ndim < 1 or normals.shape != xi.shape[:-1] + (mr_normals(xi.shape[-1], n),):
+        m = xi.shape[-1] if xi.ndim else 0
+        raise ValueError(
+            f"`normals` must have shape (..., mr_normals(m, n)) = {xi.shape[:-1] + (mr_normals(m, n),)} "
+            f"for `xi` of shape {xi.shape} and n = {n}, got {normals.shape}."
+        )
     m = xi.shape[-1]
     lead = xi.shape[:-1]
-    rows = np.ascontiguousarray(xi, dtype=float).reshape(-1, m)
-    draws = np.ascontiguousarray(normals, dtype=float).reshape(rows.shape[0], -1)
-    if draws.shape[1] != mr_normals(m, n):
-        raise ValueError(f"`normals` must have {mr_normals(m, n)} entries per step for m = {m}, n = {n}, "
-                         f"got {draws.shape[1]}.")
+    rows = np.ascontiguousarray(xi).reshape(-1, m)
+    draws = np.ascontiguousarray(normals).reshape(rows.shape[0], -1)
     return _kernels.mr_areas(rows, draws, n, h, tail_scale(n)).reshape(lead + (m, m))
 
 
@@ -130,8 +137,21 @@ def iterated_integrals(dW: np.ndarray, area: np.ndarray | None, h: float) -> np.
     -------
     ndarray, shape (..., m, m)
     """
-    m = dW.shape[-1]
-    out = 0.5 * (dW[..., :, None] * dW[..., None, :] - h * np.eye(m))
+    dW = check.real_array("dW", dW)
+    if dW.ndim < 1:
+        raise ValueError(f"`dW` must have shape (..., m), got a scalar {dW!r}.")
+    h = check.positive_float("h", h)
+    if area is not None:
+        area = check.real_array("area", area)
+        if area.shape != dW.shape + dW.shape[-1:]:
+            raise ValueError(f"`area` must have shape (..., m, m) = {dW.shape + dW.shape[-1:]} for `dW` of shape "
+                             f"{dW.shape}, got {area.shape}.")
+    return _iterated_integrals(dW, area, h)
+
+
+def _iterated_integrals(dW: np.ndarray, area: np.ndarray | None, h: float) -> np.ndarray:
+    """:func:`iterated_integrals` on checked arguments."""
+    out = 0.5 * (dW[..., :, None] * dW[..., None, :] - h * np.eye(dW.shape[-1]))
     return out if area is None else out + area
 
 

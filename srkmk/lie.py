@@ -46,7 +46,7 @@ from scipy.linalg import expm
 
 from . import _kernels
 from ._series import bernoulli_fraction
-from ._validation import truncation_index
+from . import _validation as check
 
 __all__ = [
     "LieAlgebra",
@@ -124,9 +124,9 @@ class LieAlgebra:
 # ----------------------------------------------------------------------------
 
 
-def _last_axis(x, size, name, where):
-    """Return ``x`` as a float array after checking that its last axis is ``size``."""
-    x = np.asarray(x, dtype=float)
+def _last_axis(x, size, name, where, finite=False):
+    """Return ``x`` as a real float array after checking that its last axis is ``size``."""
+    x = check.real_array(name, x, finite=finite)
     if x.ndim == 0 or x.shape[-1] != size:
         raise ValueError(
             f"`{name}` must have last axis {size} for {where}, got shape {x.shape}; "
@@ -136,8 +136,8 @@ def _last_axis(x, size, name, where):
 
 
 def _square(x, size, name, where):
-    """Return ``x`` as a float array after checking it is ``(..., size, size)``."""
-    x = np.asarray(x, dtype=float)
+    """Return ``x`` as a real float array after checking it is ``(..., size, size)``."""
+    x = check.real_array(name, x, finite=False)
     if x.ndim < 2 or x.shape[-2:] != (size, size):
         raise ValueError(
             f"`{name}` must have shape (..., {size}, {size}) for {where}, got shape "
@@ -450,16 +450,16 @@ def abelian(n):
 
 
 def ad(algebra, v, h):
-    """Adjoint action ``ad_v(h) = [v, h]``; ``v, h`` of shape ``(..., d)``."""
-    return algebra.bracket(_last_axis(v, algebra.dim, "v", algebra.name), _last_axis(h, algebra.dim, "h", algebra.name))
+    """Adjoint action ``ad_v(h) = [v, h]``; ``v, h`` finite, of shape ``(..., d)``."""
+    _, (v, h) = _prepare(algebra, None, v=v, h=h)
+    return algebra.bracket(v, h)
 
 
 def _prepare(algebra, q, **arrays):
     """Validate ``q`` and the ``(..., d)`` arrays; broadcast the arrays to one shape."""
-    if not isinstance(algebra, LieAlgebra):
-        raise TypeError(f"`algebra` must be an srkmk LieAlgebra such as srkmk.so3, got {type(algebra).__name__}.")
-    q = truncation_index(q)
-    checked = [_last_axis(x, algebra.dim, name, algebra.name) for name, x in arrays.items()]
+    check.instance("algebra", algebra, LieAlgebra, "srkmk.so3")
+    q = check.truncation_index(q)
+    checked = [_last_axis(x, algebra.dim, name, algebra.name, finite=True) for name, x in arrays.items()]
     if all(x.shape == checked[0].shape for x in checked[1:]):
         return q, checked
     return q, np.broadcast_arrays(*checked)
@@ -609,9 +609,8 @@ def dexpinv_operator(algebra, q=None) -> DexpinvOperator:
     Raises ValueError if ``q`` is invalid, or if ``q`` is None and the algebra has no
     closed form.
     """
-    if not isinstance(algebra, LieAlgebra):
-        raise TypeError(f"`algebra` must be an srkmk LieAlgebra such as srkmk.so3, got {type(algebra).__name__}.")
-    q = truncation_index(q)
+    check.instance("algebra", algebra, LieAlgebra, "srkmk.so3")
+    q = check.truncation_index(q)
     if q is None and (algebra.dexpinv_closed is None or algebra.dexpinv_closed_derivative is None):
         raise ValueError(
             f"`q` is None, which requests the closed form, but {algebra.name} has no closed-form "

@@ -43,13 +43,13 @@ class AffineMaps:
     c: np.ndarray | None = None
 
     def __post_init__(self):
-        L = check.finite_array("L", self.L)
+        L = check.real_array("L", self.L)
         if L.ndim != 3 or L.shape[0] < 2:
             raise ValueError(
                 f"`L` must have shape (m + 1, d, D): one (d, D) matrix for f_0 and one per noise, "
                 f"got shape {L.shape}."
             )
-        c = np.zeros(L.shape[:2]) if self.c is None else check.finite_array("c", self.c)
+        c = np.zeros(L.shape[:2]) if self.c is None else check.real_array("c", self.c)
         if c.shape != L.shape[:2]:
             raise ValueError(f"`c` must have shape (m + 1, d) = {L.shape[:2]}, got {c.shape}.")
         # compressed rows: the nonzeros of row i of L_k are entries indptr[k d + i] : indptr[k d + i + 1]
@@ -128,7 +128,7 @@ class RowMaps:
                 raise ValueError(f"`{name}` must be a row function (k, y, ...) -> None, got {getattr(self, name)!r}.")
         check.positive_int("n_noise", self.n_noise)
         check.positive_int("dim", self.dim)
-        object.__setattr__(self, "params", np.ascontiguousarray(check.finite_array("params", self.params)))
+        object.__setattr__(self, "params", np.ascontiguousarray(check.real_array("params", self.params)))
         object.__setattr__(self, "evaluate", _jit.compile_rows(self.evaluate))
         object.__setattr__(self, "jvp", _jit.compile_rows(self.jvp))
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _validation as check
 from .actions import Action
 from .lie import dexpinv_operator
 from .maps import AffineMaps, RowMaps
@@ -39,6 +40,15 @@ def directional_derivative(fun: Callable, y: np.ndarray, v: np.ndarray) -> np.nd
     fun : callable ``(paths, *shape) -> (paths, *out_shape)``
     y, v : ndarray, shape (paths, *shape)
     """
+    check.function("fun", fun, "(paths, *shape) -> (paths, *out_shape)")
+    y = check.real_array("y", y)
+    v = check.real_array("v", v)
+    if y.ndim < 1 or v.shape != y.shape:
+        raise ValueError(f"`v` must have the shape of `y`, (paths, *shape) = {y.shape}, got {v.shape}.")
+    return _central_difference(fun, y, v)
+
+
+def _central_difference(fun: Callable, y: np.ndarray, v: np.ndarray) -> np.ndarray:
     axes = tuple(range(1, y.ndim))
     y_norm = np.sqrt(np.sum(y * y, axis=axes))
     v_norm = np.sqrt(np.sum(v * v, axis=axes))
@@ -136,7 +146,14 @@ class ManifoldSDE:
             Index 0 is the drift generator f_0; D is the flattened state size.
         c : array, shape (m + 1, d), optional
         """
+        check.instance("action", action, Action, "srkmk.se3_dual()")
         maps = AffineMaps(L, c)
+        size = int(np.prod(action.state_shape))
+        if maps.dim != action.algebra.dim or maps.size != size:
+            raise ValueError(
+                f"`L` must have shape (m + 1, d, D) = (m + 1, {action.algebra.dim}, {size}) for {action.name}, "
+                f"got {maps.L.shape}; d is the algebra dimension and D the flattened state size."
+            )
         m = maps.n_noise
         return cls(action, maps.evaluate(0), tuple(maps.evaluate(k) for k in range(1, m + 1)),
                    tuple(maps.jvp(k) for k in range(1, m + 1)), compiled=maps)
@@ -148,6 +165,7 @@ class ManifoldSDE:
         ``evaluate(k, y, params, out)`` writes f_k(y) and ``jvp(k, y, dy, params, out)``
         writes Df_k(y)[dy] for one flattened state; srkmk compiles both with numba.
         """
+        check.instance("action", action, Action, "srkmk.se3_dual()")
         maps = RowMaps(evaluate, jvp, params, n_noise, action.algebra.dim)
         return cls(action, maps.evaluate_batch(0), tuple(maps.evaluate_batch(k) for k in range(1, n_noise + 1)),
                    tuple(maps.jvp_batch(k) for k in range(1, n_noise + 1)), compiled=maps)
@@ -164,7 +182,7 @@ class ManifoldSDE:
         """Df_{i+1}(y)[dy]."""
         if self.f_jvp is not None:
             return self.f_jvp[i](y, dy)
-        return directional_derivative(self.f[i], y, dy)
+        return _central_difference(self.f[i], y, dy)
 
     def check_maps(self, y: np.ndarray) -> None:
         """Evaluate every map once at the states ``y`` (paths, *state_shape) and check its output.
@@ -203,7 +221,7 @@ class ManifoldSDE:
             w = fi(y)
             Fi = gen(w, y)
             if gen_jvp is None:
-                dgen = directional_derivative(lambda z, w=w: gen(w, z), y, Fi)
+                dgen = _central_difference(lambda z, w=w: gen(w, z), y, Fi)
             else:
                 dgen = gen_jvp(w, y, Fi)
             drift = drift + 0.5 * (gen(self._jvp(i, y, Fi), y) + dgen)

@@ -32,6 +32,8 @@ from fractions import Fraction as Fr
 
 import numpy as np
 
+from . import _validation as check
+
 
 def _matrix(s: int, entries: dict[tuple[int, int], Fr]) -> np.ndarray:
     """Strictly lower-triangular s x s matrix from 1-based ``{(i, j): value}``."""
@@ -82,22 +84,24 @@ class SRITableau:
     beta4: np.ndarray
 
     def __post_init__(self):
+        for key in ("name", "citation"):
+            if not isinstance(getattr(self, key), str):
+                raise TypeError(f"`{key}` of a tableau must be a string, got {getattr(self, key)!r}.")
+        for key in ("strong_order", "weak_order"):
+            object.__setattr__(self, key, check.positive_float(key, getattr(self, key)))
         for key in _COEFFICIENTS:
-            try:
-                arr = np.array(getattr(self, key), dtype=float)
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"`{key}` of tableau {self.name!r} must be an array of real numbers.") from exc
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"`{key}` of tableau {self.name!r} must be finite, got {arr.tolist()}.")
+            arr = np.array(check.real_array(key, getattr(self, key)))
             arr.flags.writeable = False
             object.__setattr__(self, key, arr)
+        if self.alpha.ndim != 1 or len(self.alpha) == 0:
+            raise ValueError(f"`alpha` of tableau {self.name!r} must have one weight per stage, got {self.alpha!r}.")
         s = len(self.alpha)
         for key in ("A0", "A1", "B0", "B1"):
             mat = getattr(self, key)
             if mat.shape != (s, s) or np.triu(mat).any():
                 raise ValueError(
                     f"`{key}` of tableau {self.name!r} must be a strictly lower-triangular "
-                    f"{s} x {s} matrix (explicit scheme with {s} stages), got {mat.tolist()}."
+                    f"{s} x {s} matrix (explicit scheme with s = len(`alpha`) = {s} stages), got {mat.tolist()}."
                 )
         for key in ("beta1", "beta2", "beta3", "beta4"):
             if np.shape(getattr(self, key)) != (s,):

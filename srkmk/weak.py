@@ -26,8 +26,8 @@ import numpy as np
 from . import _validation as check
 from ._runner import run_chunks
 from .brownian import BrownianPaths
-from .convergence import _levels, verdict
-from .ensemble import Statistics, default_chunk
+from .convergence import _levels, fit_order, slopes, verdict
+from .ensemble import Statistics, check_functional, functional_values
 from .integrate import Solver, plan_task
 from .sde import ManifoldSDE
 
@@ -132,7 +132,7 @@ class _WeakReduce:
         self.phi, self.mode, self.n_runs, self.exact, self.richardson = phi, mode, n_runs, exact, richardson
 
     def __call__(self, finals):
-        values = [np.asarray(self.phi(y), dtype=float) for y in finals]
+        values = [functional_values(self.phi, y, "the final states") for y in finals]
         if self.mode == "exact":
             return [Statistics.of(v - self.exact) for v in values]
         if self.mode == "reference":
@@ -153,14 +153,11 @@ def _fit(dt, stats: list[Statistics], z: float, n_bootstrap: int, seed) -> tuple
     resolved = errors >= RESOLUTION * half
     if resolved.sum() < 2:
         return errors, half, resolved, None, None
-    x = np.log(np.asarray(dt)[resolved])
-    order = float(np.polyfit(x, np.log(errors[resolved]), 1)[0])
+    dt = np.asarray(dt)[resolved]
     rng = np.random.default_rng(seed)
     draws = means[resolved] + se[resolved] * rng.standard_normal((n_bootstrap,) + means[resolved].shape)
-    y = np.log(np.linalg.norm(draws, axis=2))                        # (B, L')
-    xc = x - x.mean()
-    slopes = (y - y.mean(axis=1, keepdims=True)) @ xc / (xc @ xc)
-    return errors, half, resolved, order, np.percentile(slopes, [2.5, 97.5]).tolist()
+    boot = slopes(dt, np.linalg.norm(draws, axis=2))                   # (B,)
+    return errors, half, resolved, fit_order(dt, errors[resolved]), np.percentile(boot, [2.5, 97.5]).tolist()
 
 
 def weak_convergence(
@@ -221,8 +218,7 @@ def weak_convergence(
                          "(a finer run on the same paths), or `richardson=True`.")
     if not isinstance(solvers, dict) or not solvers or not all(isinstance(s, Solver) for s in solvers.values()):
         raise TypeError(f"`solvers` must be a non-empty dict of label -> Solver, got {solvers!r}.")
-    if not callable(phi):
-        raise TypeError(f"`phi` must be a callable (paths, *state_shape) -> (paths, ...), got {phi!r}.")
+    check.instance("sde", sde, ManifoldSDE, "srkmk.auv_sde()")
     levels = sorted(_levels(levels))  # coarse to fine
     n_paths = check.positive_int("n_paths", n_paths)
     n_bootstrap = check.positive_int("n_bootstrap", n_bootstrap)
@@ -233,11 +229,11 @@ def weak_convergence(
             raise TypeError(f"`reference` must be a Solver, got {reference!r}.")
         ref_level = check.positive_int("ref_level", ref_level)
         if ref_level <= fine:
-            raise ValueError(f"`ref_level` must exceed every level (max {fine}), got {ref_level}.")
+            raise ValueError(f"`ref_level` must exceed every one of `levels` (max {fine}), got {ref_level}.")
         runs.append((reference, 2**ref_level))
         fine, description = ref_level, f"{reference.label} at T 2^-{ref_level} on the same paths"
     elif modes[0]:
-        exact = check.finite_array("exact", exact)
+        exact = check.real_array("exact", exact)
         description = "exact value"
     else:
         if len(levels) < 4:
@@ -247,9 +243,11 @@ def weak_convergence(
     blocks = [(i * len(levels), len(levels), solver.scheme.weak_order) for i, solver in enumerate(solvers.values())]
     mode = "exact" if modes[0] else ("reference" if modes[1] else "richardson")
     reduce = _WeakReduce(phi, mode, len(runs), exact, blocks)
-    if chunk_paths is None and executor is not None:
-        chunk_paths = default_chunk(runs, brownian, executor)
-    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers, reduce=reduce)
+    task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers, executor=executor,
+                     reduce=reduce)
+    value_shape = check_functional(phi, task)
+    if exact is not None and exact.shape != value_shape:
+        raise ValueError(f"`exact` must have the shape of one value of `phi`, {value_shape}, got {exact.shape}.")
     start = time.perf_counter()
     total = None
     for _, chunk in run_chunks(task, workers=workers, executor=executor, progress=progress):
@@ -296,13 +294,20 @@ def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int
     """
     from .maps import AffineMaps
 
+    check.instance("sde", sde, ManifoldSDE, "ManifoldSDE.affine(left_multiplication(so3), zeros((2, 3, 9)), c)")
+    check.instance("solver", solver, Solver, "Solver('SRIW1')")
     maps = sde.compiled
-    if (not isinstance(maps, AffineMaps) or maps.L.any() or sde.n_noise != 1 or solver.form != "srkmk"
+    if (not isinstance(maps, AffineMaps) or maps.L.any() or sde.n_noise != 1
             or not sde.action.name.startswith("left multiplication")):
         raise ValueError(
-            "`quadrature_mean` needs left multiplication on a matrix group with one noise and constant "
-            "maps (ManifoldSDE.affine with L = 0), and a solver of the SRKMK form."
+            "`sde` must be left multiplication on a matrix group with one noise and constant maps "
+            "(ManifoldSDE.affine with L = 0) for `quadrature_mean`."
         )
+    if solver.form != "srkmk":
+        raise ValueError(f"`solver` must be of the SRKMK form for `quadrature_mean`, got form={solver.form!r}.")
+    y0 = check.real_array("y0", y0)
+    if y0.shape != sde.state_shape:
+        raise ValueError(f"`y0` must be one state of shape {sde.state_shape}, got {y0.shape}.")
     n_steps = check.positive_int("n_steps", n_steps)
     h = check.positive_float("T", T) / n_steps
     z, w = np.polynomial.hermite_e.hermegauss(check.positive_int("nodes", nodes))  # weight exp(−z²/2)
@@ -316,4 +321,4 @@ def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int
 
     step = Stepper(solver, sde).step(np.ascontiguousarray(base), h, dW, I10)  # exp(Ω_1) for every node
     M = np.einsum("p,pij->ij", weights, step)
-    return np.linalg.matrix_power(M, n_steps) @ check.finite_array("y0", y0)
+    return np.linalg.matrix_power(M, n_steps) @ y0

@@ -26,10 +26,11 @@ pytestmark = pytest.mark.skipif(not _jit.AVAILABLE, reason="numba is not availab
 def fused_and_generic(sde, y0, solver, n_steps=32, n_paths=4, seed=3, T=0.5):
     """Final states of one block of steps through the fused kernel and through numpy."""
     path = sk.BrownianPaths(n_paths, sde.n_noise, T, n_steps, seed)
-    stepper = plan_task(sde, y0, [(solver, n_steps)], path).steppers[0]
+    task = plan_task(sde, y0, [(solver, n_steps)], path)
+    stepper = task.steppers[0]
     assert stepper.fused is not None, "expected the compiled path"
     (grids,) = path.blocks(range(n_paths), n_steps, (1,), I10=stepper.uses_I10, areas=stepper.uses_iterated)
-    y = np.array(plan_task(sde, y0, [(solver, n_steps)], path).y0)
+    y = task.initial_states(range(n_paths))
     fused = stepper.advance(y.copy(), grids[1])
     stepper.fused = None
     generic = stepper.advance(y.copy(), grids[1])

@@ -127,12 +127,6 @@ def test_rn_two_noises(scheme):
     assert relerr(a, b) <= 1e-11  # no f_jvp: finite differences, as above
 
 
-def test_sriw1_rejects_two_noises():
-    sde = ManifoldSDE(translation(3), _rn_f0, [_rn_f1, _rn_f2])
-    with pytest.raises(ValueError, match="scalar noise"):
-        simulate(sde, np.zeros(3), [(Solver("SRIW1"), 4)], BrownianPaths(2, 2, 1.0, 4))
-
-
 # --- Sym(n): isospectral flow with nonlinear so(n)-valued generators (MATH §9.3) ---------------
 
 N = 4

@@ -169,36 +169,10 @@ def test_strong_order_slow(tableau, order):
     assert abs(slope - order) <= 0.1, f"{tableau.name}: fitted order {slope:.3f}, expected {order}"
 
 
-# --------------------------------------------------------------------------- validation of solve / Solver
+# --------------------------------------------------------------------------- Solver and solve (bad input: test_bad_input.py)
 @pytest.fixture(scope="module")
 def auv():
     return srkmk.auv_sde(), srkmk.initial_value()
-
-
-@pytest.mark.parametrize("h", [0.0, -0.1, float("nan"), float("inf")])
-def test_solve_rejects_bad_h(auv, h):
-    sde, y0 = auv
-    with pytest.raises(ValueError, match="`h`"):
-        solve(sde, y0, 1.0, h)
-
-
-def test_solve_rejects_T_not_multiple_of_h(auv):
-    sde, y0 = auv
-    with pytest.raises(ValueError, match="`T`.*`h`"):
-        solve(sde, y0, 1.0, 0.3)
-
-
-@pytest.mark.parametrize("T", [0.0, -1.0])
-def test_solve_rejects_bad_T(auv, T):
-    sde, y0 = auv
-    with pytest.raises(ValueError, match="`T`"):
-        solve(sde, y0, T, 0.25)
-
-
-@pytest.mark.parametrize("q", [-1, 1.5, "two", True])
-def test_solver_rejects_bad_q(q):
-    with pytest.raises(ValueError, match="`q`"):
-        Solver("SRIW1", q=q)
 
 
 def test_solver_accepts_valid_q():
@@ -209,43 +183,10 @@ def test_solver_accepts_valid_q():
     assert Solver("SRI2", q=2).truncation_for(3) == 2
 
 
-def test_solver_rejects_unknown_scheme():
-    with pytest.raises(ValueError, match="`scheme`"):
-        Solver("RK4")
-
-
-def test_solver_rejects_bad_form():
-    with pytest.raises(ValueError, match="`form`"):
-        Solver("SRIW1", form="bogus")
-
-
 def test_solver_rejects_uncorrected_ambient():
     with pytest.raises(ValueError, match="`ito_correction=False`.*ambient"):
         Solver("SRI2", form="ambient", ito_correction=False)
     Solver("SRI2", form="srkmk", ito_correction=False)  # allowed for the srkmk form
-
-
-def test_solver_rejects_non_bool_ito_correction():
-    with pytest.raises(ValueError, match="`ito_correction`"):
-        Solver("SRI2", ito_correction="yes")
-
-
-def test_solve_rejects_nonfinite_y0(auv):
-    sde, y0 = auv
-    bad = y0.copy()
-    bad[2] = np.nan
-    with pytest.raises(ValueError, match="`y0`"):
-        solve(sde, bad, 1.0, 0.25)
-    bad[2] = np.inf
-    with pytest.raises(ValueError, match="`y0`"):
-        solve(sde, bad, 1.0, 0.25)
-
-
-@pytest.mark.parametrize("shape", [(5,), (7,), (2, 6), (1, 1, 6)])
-def test_solve_rejects_wrong_y0_shape(auv, shape):
-    sde, _ = auv
-    with pytest.raises(ValueError, match="`y0`"):
-        solve(sde, np.ones(shape), 1.0, 0.25, n_paths=3)
 
 
 def test_solve_accepts_per_path_y0(auv):
@@ -254,12 +195,6 @@ def test_solve_accepts_per_path_y0(auv):
     a = solve(sde, y, 0.25, 2**-4, Solver("SRI2"), n_paths=3, seed=1)
     b = solve(sde, y0, 0.25, 2**-4, Solver("SRI2"), n_paths=3, seed=1)
     assert np.array_equal(a, b)
-
-
-def test_solve_rejects_non_solver(auv):
-    sde, y0 = auv
-    with pytest.raises(TypeError, match="`solver`"):
-        solve(sde, y0, 1.0, 0.25, "SRIW1")
 
 
 @pytest.fixture(scope="module")
@@ -276,7 +211,7 @@ def two_noise_sde():
 @pytest.mark.parametrize("form", ["srkmk", "ambient"])
 def test_sriw1_rejects_two_noises(two_noise_sde, form):
     y0 = srkmk.initial_value()
-    with pytest.raises(ValueError, match=r"scheme 'SRIW1'.*scalar noise.*Use 'SRI2'"):
+    with pytest.raises(ValueError, match=r"scheme 'SRIW1'.*scalar noise.*I_\(k,0\).*Use 'SRI2'"):
         solve(two_noise_sde, y0, 0.25, 2**-4, Solver("SRIW1", form=form), n_paths=2)
 
 

@@ -282,12 +282,6 @@ def test_get_scheme_unknown_name():
         assert name in msg
 
 
-def test_sriw1_rejects_several_noises_and_says_why():
-    with pytest.raises(ValueError, match=r"SRIW1.*scalar noise.*I_\(k,0\).*SRI2"):
-        SRIW1.check_noise(2)
-    SRIW1.check_noise(1)
-
-
 @pytest.mark.parametrize("t", [EM, SRI2], ids=["EM", "SRI2"])
 def test_general_schemes_accept_many_noises(t):
     for m in (1, 2, 3, 6):

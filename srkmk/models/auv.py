@@ -35,7 +35,7 @@ _PAPER_MASS = ((20.0, 55.0, 101.0), (55.0, 78.0, 120.0))
 
 
 def _diagonal(name, values):
-    arr = check.finite_array(name, values)
+    arr = check.real_array(name, values)
     if arr.shape != (3,) or np.any(arr <= 0):
         raise ValueError(f"`{name}` must hold diagonals of 3 positive entries each, got {values!r}.")
     return arr
@@ -64,7 +64,8 @@ class AUVParameters:
                 f"`inertia` and `mass` must hold the same number (>= 2) of diagonals, got "
                 f"{len(self.inertia)} and {len(self.mass)}."
             )
-        y0 = check.finite_array("y0", self.y0)
+        _ = self.scalings  # checks every diagonal
+        y0 = check.real_array("y0", self.y0)
         if y0.shape != (6,):
             raise ValueError(f"`y0` must be a state (π, p) of shape (6,), got shape {y0.shape}.")
 
@@ -124,8 +125,6 @@ def kirchhoff_field(y: np.ndarray, scale: np.ndarray) -> np.ndarray:
 
 def casimirs(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """C_1 = π·p and C_2 = |p|², each of shape y.shape[:-1]."""
-    y = np.asarray(y, dtype=float)
-    if y.ndim == 0 or y.shape[-1] != 6:
-        raise ValueError(f"`y` must hold se(3)* states (π, p) on its last axis of length 6, got shape {y.shape}.")
+    y = check.real_array("y", y, (6,))
     pi, p = y[..., :3], y[..., 3:]
     return np.sum(pi * p, axis=-1), np.sum(p * p, axis=-1)

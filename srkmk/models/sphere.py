@@ -40,7 +40,7 @@ def sphere_sde(kappa: float = 1.0, sigma: float = 1.0, axis=(0.0, 0.0, 1.0)) -> 
     if isinstance(kappa, bool) or not isinstance(kappa, (int, float)) or not np.isfinite(kappa) or kappa < 0:
         raise ValueError(f"`kappa` must be a finite number >= 0, got {kappa!r}.")
     sigma = check.positive_float("sigma", sigma)
-    a = check.finite_array("axis", axis)
+    a = check.real_array("axis", axis)
     if a.shape != (3,) or not np.linalg.norm(a) > 0:
         raise ValueError(f"`axis` must be a nonzero vector of shape (3,), got {axis!r}.")
     a = a / np.linalg.norm(a)
