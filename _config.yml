@@ -72,11 +72,20 @@ sphinx:
   config:
     # ipywidgets outputs would otherwise add require.js and the widget manager from a CDN
     nb_ipywidgets_js: {}
+    # Figures: the paper's Figures 1 and 2 (chapter 5) are the book's only captioned, and so
+    # only numbered, figures; with this prefix Sphinx prints them as "Figure 1" and "Figure 2",
+    # the paper's names. Every other figure is a plain output described by the text around it
+    # (tests/test_book.py::test_paper_figures_carry_the_paper_numbers). numfig stays on for
+    # math_numfig: equations are numbered (1), (2), ... on their own counter.
     numfig: true
+    numfig_format:
+      figure: "Figure %s"
     math_numfig: true
     math_eqref_format: "({number})"
     # numeric labels: author-year would print several identical "Rößler, 2010" / "Muniz et al., 2022"
     bibtex_reference_style: label
     bibtex_default_style: plain
     intersphinx_mapping: {}
+    # the book has no index entries: no (empty) genindex page, and no link to one
+    html_use_index: false
     suppress_warnings: []

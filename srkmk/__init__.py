@@ -14,12 +14,14 @@ The flat public namespace; see the modules for details:
 * :mod:`srkmk.ensemble` — chunks on executors and dask clusters; exact expectations
 * :mod:`srkmk.weak` — weak-convergence studies with Monte Carlo error bars
 * :mod:`srkmk.models` — the underwater vehicle of Sec. 4; Brownian motion on S²
+* :mod:`srkmk.records` — figures saved with the numbers they show (JSON)
 """
 from .actions import Action, isospectral, left_multiplication, rotation, se3_dual, translation
 from .brownian import BrownianPaths, Increments
 from .ensemble import Statistics, expectation
 from .weak import WeakConvergence, WeakStudy, weak_convergence
-from .convergence import ConvergenceStudy, SchemeConvergence, bootstrap_orders, fit_order, strong_convergence
+from .convergence import (ORDER_TOLERANCE, ConvergenceStudy, SchemeConvergence, bootstrap_orders, fit_order,
+                          strong_convergence, verdict)
 from .integrate import DEFAULT_Q, DEFAULT_Q_SEVERAL_NOISES, Solver, Stepper, TableauPlan, simulate, solve, sri_step
 from .levy import LEVY_AREA_METHODS, iterated_integrals, mr_areas, mr_terms
 from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dexpinv, dexpinv_derivative,
@@ -27,6 +29,7 @@ from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dex
 from .maps import AffineMaps, RowMaps
 from .models.auv import AUVParameters, auv_parameters, auv_sde, casimirs, initial_value
 from .models.sphere import sphere_sde
+from .records import save_figure, save_json
 from .sde import LieAlgebraSDE, ManifoldSDE, directional_derivative
 from .tableaux import EM, SCHEMES, SRI2, SRIW1, SRITableau, get_scheme
 
@@ -34,14 +37,15 @@ __all__ = [
     "Action", "isospectral", "left_multiplication", "rotation", "se3_dual", "translation",
     "BrownianPaths", "Increments",
     "Statistics", "expectation", "WeakConvergence", "WeakStudy", "weak_convergence",
-    "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order", "strong_convergence",
+    "ORDER_TOLERANCE", "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
+    "strong_convergence", "verdict",
     "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "Solver", "Stepper", "TableauPlan", "simulate", "solve", "sri_step",
     "LEVY_AREA_METHODS", "iterated_integrals", "mr_areas", "mr_terms",
     "DexpinvOperator", "LieAlgebra", "abelian", "ad", "bernoulli", "dexp", "dexpinv", "dexpinv_derivative",
     "dexpinv_operator", "gl", "se3", "so", "so3",
     "AffineMaps", "RowMaps",
     "AUVParameters", "auv_parameters", "auv_sde", "casimirs", "initial_value",
-    "sphere_sde",
+    "sphere_sde", "save_figure", "save_json",
     "LieAlgebraSDE", "ManifoldSDE", "directional_derivative",
     "EM", "SCHEMES", "SRI2", "SRIW1", "SRITableau", "get_scheme",
 ]

@@ -103,13 +103,33 @@ def available_cores() -> int:
 
 
 def progress_bar(progress, total: int, unit: str = "block"):
-    """A tqdm bar for ``progress`` True (stderr) or a stream, else a no-op with ``update``."""
-    if progress is False or progress is None:
+    """A text tqdm bar (see :func:`progress_stream`), or a no-op with ``update`` and ``close``."""
+    stream = progress_stream(progress)
+    if stream is None:
         return _NoBar()
-    from tqdm.auto import tqdm
+    from tqdm.std import tqdm  # plain text on any stream: no widget, no JavaScript in notebooks
 
-    stream = sys.stderr if progress is True else progress
     return tqdm(total=total, unit=unit, file=stream, leave=False, dynamic_ncols=True)
+
+
+def progress_stream(progress):
+    """Where a progress bar goes: None for ``False``; stderr for ``True``; the terminal that
+    started the process for ``"terminal"`` (in a Jupyter kernel: not into the notebook); or
+    the given text stream."""
+    if progress is None or progress is False:
+        return None
+    if progress is True:
+        return sys.stderr
+    if isinstance(progress, str) and progress == "terminal":
+        try:  # a kernel captures sys.stderr; fileno() is then its copy of the original stream
+            return open(sys.stderr.fileno(), "w", closefd=False)
+        except (OSError, ValueError, AttributeError):
+            return sys.__stderr__
+    if callable(getattr(progress, "write", None)) and not isinstance(progress, str):
+        return progress
+    raise TypeError(
+        f"`progress` must be True, False, 'terminal' or a text stream such as sys.stderr, got {progress!r}."
+    )
 
 
 class _NoBar:
@@ -129,8 +149,7 @@ def run_chunks(task: ChunkTask, *, workers: int | None = None, executor=None,
         raise TypeError(
             f"`executor` must be a concurrent.futures.Executor or a dask.distributed.Client, got {executor!r}."
         )
-    if not (isinstance(progress, bool) or progress is None or callable(getattr(progress, "write", None))):
-        raise TypeError(f"`progress` must be True, False or a text stream such as sys.stderr, got {progress!r}.")
+    progress_stream(progress)  # checks it
     return _chunk_results(task, workers, executor, progress)
 
 

@@ -136,6 +136,30 @@ class SchemeConvergence:
     order_se: float
     expected: float
 
+    @classmethod
+    def of(cls, label: str, solver: Solver, dt, path_errors, *, n_noise: int = 1,
+           n_bootstrap: int = 2000) -> SchemeConvergence:
+        """Mean errors, their standard errors, the fitted order and its bootstrap interval.
+
+        ``path_errors`` (paths, L) are the per-path errors at the step sizes ``dt`` (L,), e.g.
+        against an exact solution on the same paths; ``solver`` supplies q and the claim.
+        """
+        check.instance("solver", solver, Solver, "srkmk.Solver('SRI2')")
+        boot = bootstrap_orders(dt, path_errors, n_bootstrap)
+        dt, path_errors = np.asarray(dt, dtype=float), np.asarray(path_errors, dtype=float)
+        errors = path_errors.mean(axis=0)
+        return cls(
+            label=label,
+            q=solver.truncation_for(n_noise) if solver.form == "srkmk" else None,
+            dt=dt.tolist(),
+            errors=errors.tolist(),
+            errors_se=(path_errors.std(axis=0, ddof=1) / np.sqrt(path_errors.shape[0])).tolist(),
+            order=fit_order(dt, errors),
+            order_ci=np.percentile(boot, [2.5, 97.5]).tolist(),
+            order_se=float(boot.std(ddof=1)),
+            expected=solver.scheme.strong_order,
+        )
+
     @property
     def verdict(self) -> str:
         """:func:`verdict` of the fitted order against ``expected``."""
@@ -277,19 +301,8 @@ def strong_convergence(
              for level in levels],
             axis=1,
         )
-        errors = path_errors.mean(axis=0)
-        boot = bootstrap_orders(dt, path_errors, n_bootstrap)
-        results[label] = SchemeConvergence(
-            label=label,
-            q=solver.truncation_for(sde.n_noise) if solver.form == "srkmk" else None,
-            dt=dt.tolist(),
-            errors=errors.tolist(),
-            errors_se=(path_errors.std(axis=0, ddof=1) / np.sqrt(n_paths)).tolist(),
-            order=fit_order(dt, errors),
-            order_ci=np.percentile(boot, [2.5, 97.5]).tolist(),
-            order_se=float(boot.std(ddof=1)),
-            expected=solver.scheme.strong_order,
-        )
+        results[label] = SchemeConvergence.of(label, solver, dt, path_errors, n_noise=sde.n_noise,
+                                              n_bootstrap=n_bootstrap)
     return ConvergenceStudy(
         schemes=results,
         reference=reference.label,

@@ -629,8 +629,9 @@ def simulate(
         GIL). Default: the number of cores this process may use.
     executor : concurrent.futures.Executor or dask.distributed.Client, optional
         Run the chunks there instead (see :mod:`srkmk.ensemble`).
-    progress : bool or file
-        Show a progress bar (tqdm) on stderr, or on the given stream.
+    progress : bool, "terminal" or text stream
+        Show a text progress bar (tqdm) on stderr (True), on the terminal that started the
+        process ("terminal": in a Jupyter kernel, outside the notebook), or on the stream.
     save_trajectory : bool
         Return whole trajectories instead of final states.
 

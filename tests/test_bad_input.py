@@ -17,10 +17,12 @@ requires the first solve to name the map.
 from __future__ import annotations
 
 import math
+import tempfile
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import matplotlib.figure
 import numpy as np
 import pytest
 
@@ -111,6 +113,8 @@ STEPPER = sk.Stepper(sk.Solver("SRIW1"), SDE)
 STATS = sk.Statistics.of(np.arange(6.0).reshape(3, 2))
 STUDY = sk.strong_convergence(SDE, np.eye(3), 1.0, {"gEM": sk.Solver("EM")}, [1, 2], sk.Solver("SRIW1"), 4,
                               n_paths=4, n_bootstrap=100)
+OUTPUTS = tempfile.mkdtemp(prefix="srkmk-bad-input-")
+FIGURE = matplotlib.figure.Figure()
 CONSTANT_SDE = sk.ManifoldSDE.affine(SO3, np.zeros((2, 3, 9)), np.array([[0.3, 0.0, 0.5], [0.0, 0.8, 0.2]]))
 PHI = lambda y: y.reshape(y.shape[0], -1)  # noqa: E731
 
@@ -324,6 +328,18 @@ ENTRIES = [
           {"sde": CONSTANT_SDE, "solver": sk.Solver("EM"), "y0": np.eye(3), "T": 1.0, "n_steps": 4, "nodes": 8},
           {"sde": instance() + [("not constant", SDE)], "solver": instance() + [("ambient", sk.Solver("EM", "ambient"))],
            "y0": real_array(np.eye(3)), "T": positive_real(), "n_steps": positive_int(), "nodes": positive_int()}),
+    Entry("SchemeConvergence.of", sk.SchemeConvergence.of,
+          {"label": "gEM", "solver": sk.Solver("EM"), "dt": np.array([0.5, 0.25]), "path_errors": np.ones((5, 2)),
+           "n_noise": 1, "n_bootstrap": 10},
+          {"solver": instance(), "dt": real_array(np.array([0.5, 0.25])),
+           "path_errors": real_array(np.ones((5, 2))) + [("negative", -np.ones((5, 2)))],
+           "n_bootstrap": positive_int()}),
+    Entry("save_json", sk.save_json, {"directory": OUTPUTS, "name": "record", "data": {"a": 1}},
+          {"directory": [("number", 3), ("None", None)], "name": [("empty", ""), ("path", "a/b"), ("number", 3)],
+           "data": [("array", np.ones(2)), ("nan", {"a": math.nan}), ("object", object())]}),
+    Entry("save_figure", sk.save_figure, {"fig": FIGURE, "directory": OUTPUTS, "name": "figure", "data": {}},
+          {"fig": instance(), "directory": [("number", 3)], "name": [("empty", ""), ("path", "a/b")],
+           "data": [("nan", [math.nan])]}),
     Entry("Statistics.of", sk.Statistics.of, {"values": np.ones((3, 2))},
           {"values": real_array(np.ones((3, 2)), shape=False) + [("scalar", 1.0), ("no rows", np.ones((0, 2)))]}),
     Entry("Statistics.half_width", STATS.half_width, {"z": 1.96}, {"z": positive_real()}),

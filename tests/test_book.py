@@ -1,15 +1,20 @@
 """The CI book build: every notebook executed by papermill at reduced cost, then
 ``jupyter-book build -W`` (warnings are errors) with execution turned off.
 
-The book is built once per module (``book_build``); one test checks that the build is
-clean, another that no built page loads a script, stylesheet or preload from the network
-(the book must read right offline: MathJax is served from ``_static/mathjax``)."""
+The book is built once per module (``book_build``). The tests check that the build is clean;
+that no built page loads a script, stylesheet or preload from the network (the book must read
+right offline: MathJax is served from ``_static/mathjax``); that the paper's two figures are the
+book's only numbered figures, "Figure 1" and "Figure 2" in chapter 5; that there is no empty
+index page; and that tables fit a 1280 px page. The source checks (code width, length of the
+code cells a reader sees) need no build."""
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
 from dataclasses import dataclass
+from html import unescape
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -18,6 +23,15 @@ import pytest
 from conftest import ROOT
 
 REMOTE_PREFIXES = ("http:", "https:", "//")
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+# Characters per line of code and output a reader can see (shown or folded cells): at 1280 px
+# the book's code column holds 74 characters without a scroll bar (measured in Chromium).
+MAX_SHOWN_WIDTH = 74
+MAX_CODE_WIDTH = 100       # every other code line (cells removed from the book)
+MAX_SHOWN_CELL_LINES = 30  # code cells a reader sees unfolded; plumbing is tagged hide/remove
+MAX_TABLE_COLUMNS = 7
+FOLDED_TAGS = {"hide-input", "hide-cell"}          # in the book, one click away
+REMOVED_TAGS = {"remove-cell", "remove-input"}     # not in the book
 # <link rel=...> values whose href the browser fetches while loading the page
 FETCHED_LINK_RELS = {"stylesheet", "preload", "modulepreload"}
 
@@ -143,3 +157,86 @@ def test_remote_assets_flags_remote_urls(tmp_path):
     ]
     (tmp_path / "sub" / "page.html").write_text('<script src="../_static/x.js"></script>')
     assert remote_assets(tmp_path) == []
+
+
+def caption_numbers(page: Path) -> list[str]:
+    """The numbers Sphinx printed in front of figure captions on ``page``, e.g. ["Figure 1"]."""
+    html = page.read_text(encoding="utf-8")
+    return [m.strip() for m in re.findall(r'<span class="caption-number">([^<]*)</span>', html)]
+
+
+def test_paper_figures_carry_the_paper_numbers(book_html):
+    """The paper's Figures 1 and 2 are the book's only numbered figures, under those names;
+    every other figure is described in the text around it, without a number."""
+    pages = sorted(book_html.rglob("*.html"))
+    numbered = {page.relative_to(book_html).as_posix(): caption_numbers(page) for page in pages}
+    numbered = {page: numbers for page, numbers in numbered.items() if numbers}
+    assert numbered == {"notebooks/05_underwater_vehicle.html": ["Figure 1", "Figure 2"]}
+    html = (book_html / "notebooks" / "05_underwater_vehicle.html").read_text(encoding="utf-8")
+    for n in (1, 2):
+        caption = re.search(rf'caption-number">Figure {n} </span><span class="caption-text">([^<]*)', html)
+        assert caption and re.match(rf"\(the paper[’']s Figure {n}\)", caption.group(1)), n
+    reproduction = (book_html / "book" / "reproduction.html").read_text(encoding="utf-8")
+    for n in (1, 2):   # cross-references resolve to the same names
+        assert re.search(rf'href="\.\./notebooks/05_underwater_vehicle\.html#[^"]*"><span[^>]*>Figure {n}<',
+                         reproduction), n
+
+
+def test_no_empty_index_page(book_html):
+    """The book has no index entries, so it has no index page and no page links to one."""
+    assert not (book_html / "genindex.html").exists()
+    for page in sorted(book_html.rglob("*.html")):
+        assert "genindex" not in page.read_text(encoding="utf-8"), page.relative_to(book_html)
+
+
+def test_tables_fit_the_page(book_html):
+    """No table in the book is wider than MAX_TABLE_COLUMNS columns (transpose wide ones)."""
+    for page in sorted(book_html.rglob("*.html")):
+        html = page.read_text(encoding="utf-8")
+        for row in re.findall(r"<tr[^>]*>(.*?)</tr>", html, flags=re.S):
+            columns = len(re.findall(r"<t[hd][\s>]", row))
+            assert columns <= MAX_TABLE_COLUMNS, (page.relative_to(book_html), columns)
+
+
+def code_cells(notebook: Path):
+    for cell in json.loads(notebook.read_text(encoding="utf-8"))["cells"]:
+        if cell["cell_type"] == "code":
+            yield "".join(cell["source"]), set(cell.get("metadata", {}).get("tags", []))
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
+def test_code_fits_and_shown_cells_are_short(notebook):
+    for source, tags in code_cells(notebook):
+        width = MAX_CODE_WIDTH if tags & REMOVED_TAGS else MAX_SHOWN_WIDTH
+        for line in source.splitlines():
+            assert len(line) <= width, (notebook.name, len(line), line)
+        if not tags & (FOLDED_TAGS | REMOVED_TAGS):
+            assert source.count("\n") + 1 <= MAX_SHOWN_CELL_LINES, (notebook.name, source[:80])
+
+
+def test_printed_output_fits_the_page(book_html):
+    """Printed output (stdout, warnings) of every chapter fits the code column at 1280 px.
+    The parameters cell papermill injects into the CI book (temporary paths) is not checked."""
+    for page in sorted((book_html / "notebooks").glob("*.html")):
+        html = page.read_text(encoding="utf-8")
+        html = re.sub(r'<div class="cell tag_injected-parameters.*?(?=<div class="cell )', "", html,
+                      flags=re.S)
+        for block in re.findall(r'<div class="cell_output docutils container">(.*?)</pre>', html,
+                                flags=re.S):
+            for line in unescape(re.sub(r"<[^>]+>", "", block.split("<pre>", 1)[-1])).splitlines():
+                assert len(line) <= MAX_SHOWN_WIDTH, (page.name, len(line), line)
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
+def test_notebooks_cite_what_readers_have(notebook):
+    """Cite the paper or a chapter, never the developers' notes (MATH.md and its sections)."""
+    text = notebook.read_text(encoding="utf-8")
+    assert "MATH" not in text, notebook.name
+    assert sum("parameters" in tags for _, tags in code_cells(notebook)) == 1, notebook.name
+
+
+def test_one_build_command():
+    """The reproduction page gives the one build command, with -W, and no other."""
+    text = (ROOT / "book" / "reproduction.md").read_text(encoding="utf-8")
+    commands = re.findall(r"jupyter-book build[^`\n]*", text)
+    assert commands and all(c.strip() == "jupyter-book build . -W" for c in commands), commands

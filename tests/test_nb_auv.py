@@ -1,7 +1,8 @@
-"""Chapter 5, the underwater vehicle (paper Figures 1 and 2), at reduced cost.
+"""Chapter 5, the underwater vehicle (the paper's Figures 1 and 2), at reduced cost.
 
 Reduced parameters (tests/notebook_params/05_underwater_vehicle.json): 150 paths,
-Δ = 2^-5 … 2^-10, reference gSRK1.5 (closed-form dexp⁻¹) at 2^-12, T = 1.
+Δ = 2^-5 … 2^-10, reference gSRK1.5 (closed-form dexp⁻¹) at 2^-12, T = 1. Every figure
+``<name>.png`` has the numbers it shows beside it in ``<name>.json``.
 
 Tolerances, from measurements at these parameters (seeds 1–5 and 2024):
 * 95% bootstrap half-widths of the fitted orders: gEM ≈ 0.045, gSRK1 ≈ 0.02,
@@ -26,6 +27,10 @@ from conftest import read_json
 NAME = "05_underwater_vehicle"
 SCHEMES = ("gEM", "gSRK1", "gSRK1.5", "gSRK1.5 (q=1, paper)")
 EXPECTED_Q = {"gEM": 0, "gSRK1": 0, "gSRK1.5": 2, "gSRK1.5 (q=1, paper)": 1}
+# the claimed slopes Figure 1 draws: the paper's orders (q = 1 is claimed to give 1.5 too)
+REFERENCE_SLOPES = {"gEM": 0.5, "gSRK1": 1.0, "gSRK1.5": 1.5, "gSRK1.5 (q=1, paper)": 1.5}
+PAPER_Y0 = [math.sqrt(2), math.sqrt(2), 0.0, 0.0, math.sqrt(2), math.sqrt(2)]
+FIGURES = ("figure1", "figure2", "casimir_scaling")
 
 
 @pytest.fixture(scope="module")
@@ -43,13 +48,15 @@ def fig2(out):
     return read_json(out, "figure2.json")
 
 
-def test_figures_exist(out):
-    for name in ("figure1.png", "figure2.png", "casimir_scaling.png"):
-        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+@pytest.mark.parametrize("name", FIGURES)
+def test_figure_and_its_numbers_exist(out, name):
+    assert (out / f"{name}.png").stat().st_size > 0, name
+    assert read_json(out, f"{name}.json"), name
 
 
 def test_figure1_schema(fig1):
-    for key in ("schemes", "n_paths", "seed", "T", "ref_level", "levels", "reference", "wall_time_s"):
+    for key in ("schemes", "n_paths", "seed", "T", "ref_level", "levels", "reference", "wall_time_s",
+                "reference_error_estimate"):
         assert key in fig1, key
     assert set(fig1["schemes"]) == set(SCHEMES)
     assert fig1["reference"] == "gSRK1.5 (closed-form dexp^-1)"
@@ -60,12 +67,14 @@ def test_figure1_schema(fig1):
     for label in SCHEMES:
         res = fig1["schemes"][label]
         assert res["q"] == EXPECTED_Q[label], label
+        assert res["expected"] == REFERENCE_SLOPES[label], label
         for key in ("dt", "errors", "errors_se"):
             assert len(res[key]) == n, (label, key)
         assert res["dt"] == pytest.approx([fig1["T"] * 2.0**-level for level in fig1["levels"]])
         lo, hi = res["order_ci"]
         assert lo <= res["order"] <= hi, label
         assert all(e > 0 and math.isfinite(e) for e in res["errors"]), label
+        assert all(se > 0 for se in res["errors_se"]), label   # the error bars drawn
 
 
 def test_figure1_errors_decrease_with_step(fig1):
@@ -85,16 +94,17 @@ def test_figure1_orders(fig1):
 
 
 def test_paper_truncation_q1_loses_order(fig1):
-    # The paper's q = 1 for gSRK1.5 (Theorem 3.2) does not give order 1.5 (MATH §4).
+    # The paper's q = 1 for gSRK1.5 (Theorem 3.2) does not give order 1.5 (chapter 02).
     res = fig1["schemes"]["gSRK1.5 (q=1, paper)"]
     assert res["order"] <= 1.25, res["order"]
     assert res["order_ci"][1] < 1.5, res["order_ci"]
 
 
 def test_figure2_schema_and_casimirs(fig2):
-    for key in ("dt", "T", "seed", "max_casimir_error"):
+    for key in ("dt", "T", "seed", "y0", "max_casimir_error"):
         assert key in fig2, key
     assert fig2["T"] == 1.0
+    assert fig2["y0"] == pytest.approx(PAPER_Y0)   # the paper's initial value, not a rescaled one
     errs = fig2["max_casimir_error"]
     assert set(errs) == {"SRK1", "gSRK1"}
     for label in errs:
@@ -103,3 +113,16 @@ def test_figure2_schema_and_casimirs(fig2):
     assert errs["gSRK1"]["C1"] <= 1e-12 and errs["gSRK1"]["C2"] <= 1e-12, errs["gSRK1"]
     # ... the ambient SRK1 does not (measured ≈ 4e-2 and 3e-1 at Δ = 2^-10).
     assert errs["SRK1"]["C1"] >= 1e-8 and errs["SRK1"]["C2"] >= 1e-8, errs["SRK1"]
+
+
+def test_casimir_scaling_figure(out):
+    """The ambient drift over 100 paths falls like Δ (measured slopes 1.05 for C1, 1.15 for C2),
+    its 5%–95% band brackets the median, and no 'previously recorded' band is drawn."""
+    scan = read_json(out, "casimir_scaling.json")
+    assert set(scan) == {"levels", "dt", "n_paths", "seed", "T", "C1", "C2"}
+    for k in ("C1", "C2"):
+        med, lo, hi = scan[k]["median"], scan[k]["p05"], scan[k]["p95"]
+        assert len(med) == len(lo) == len(hi) == len(scan["levels"])
+        assert all(a <= m <= b for a, m, b in zip(lo, med, hi)), k
+        assert med == sorted(med, reverse=True), (k, "the drift must fall as Δ falls")
+        assert 0.8 <= scan[k]["slope"] <= 1.4, (k, scan[k]["slope"])
