@@ -116,3 +116,12 @@ def test_se3star_sign_of_f(out04):
     se3 = read_json(out04, "examples_sym_se3star.json")["se3star"]
     assert se3["kirchhoff_mismatch"] <= 1e-14
     assert se3["paper_sign_mismatch"] >= 1e-3   # the printed + sign gives −F_i
+
+
+def test_fast_path_for_a_user_model(out03):
+    # The row-function form of the SO(3) attitude model runs the compiled step and gives the
+    # numpy callables' answer to rounding (1e-12: ≤ 2^6 steps of O(1) rotations, a few ulp each).
+    fast = read_json(out03, "examples_rn_so3.json")["fast_path"]
+    assert fast["compiled"]
+    assert fast["max_difference"] <= 1e-12
+    assert set(fast["timings_s"]) == {"row functions, first call", "row functions", "numpy callables"}
