@@ -7,5 +7,6 @@ chapters:
   - file: notebooks/03_examples_rn_so3
   - file: notebooks/04_examples_sym_se3star
   - file: notebooks/05_underwater_vehicle
+  - file: notebooks/06_several_noises
   - file: book/reproduction
   - file: book/bibliography

@@ -21,7 +21,7 @@ from .brownian import BrownianPaths, Increments
 from .ensemble import Statistics, expectation
 from .weak import WeakConvergence, WeakStudy, weak_convergence
 from .convergence import (ORDER_TOLERANCE, ConvergenceStudy, SchemeConvergence, bootstrap_orders, fit_order,
-                          strong_convergence, verdict)
+                          strong_convergence, studies_table, verdict)
 from .integrate import DEFAULT_Q, DEFAULT_Q_SEVERAL_NOISES, Solver, Stepper, TableauPlan, simulate, solve, sri_step
 from .levy import LEVY_AREA_METHODS, iterated_integrals, mr_areas, mr_terms
 from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dexpinv, dexpinv_derivative,
@@ -38,7 +38,7 @@ __all__ = [
     "BrownianPaths", "Increments",
     "Statistics", "expectation", "WeakConvergence", "WeakStudy", "weak_convergence",
     "ORDER_TOLERANCE", "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
-    "strong_convergence", "verdict",
+    "strong_convergence", "studies_table", "verdict",
     "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "Solver", "Stepper", "TableauPlan", "simulate", "solve", "sri_step",
     "LEVY_AREA_METHODS", "iterated_integrals", "mr_areas", "mr_terms",
     "DexpinvOperator", "LieAlgebra", "abelian", "ad", "bernoulli", "dexp", "dexpinv", "dexpinv_derivative",

@@ -124,6 +124,8 @@ class SchemeConvergence:
         Bootstrap standard deviation of the order.
     expected : float
         The scheme's strong order (its tableau's claim).
+    form : {"srkmk", "ambient"}
+        The solver's form (q applies to "srkmk" only).
     """
 
     label: str
@@ -135,6 +137,7 @@ class SchemeConvergence:
     order_ci: list
     order_se: float
     expected: float
+    form: str = "srkmk"
 
     @classmethod
     def of(cls, label: str, solver: Solver, dt, path_errors, *, n_noise: int = 1,
@@ -158,6 +161,7 @@ class SchemeConvergence:
             order_ci=np.percentile(boot, [2.5, 97.5]).tolist(),
             order_se=float(boot.std(ddof=1)),
             expected=solver.scheme.strong_order,
+            form=solver.form,
         )
 
     @property
@@ -195,17 +199,7 @@ class ConvergenceStudy:
     def table(self, claims: dict | None = None) -> str:
         """A Markdown table: scheme, q, claimed order, fitted order [95% CI], error at the
         finest step, and the :func:`verdict` (``claims`` overrides the schemes' own orders)."""
-        if claims is not None and not isinstance(claims, dict):
-            raise TypeError(f"`claims` must be a dict of scheme label -> claimed order, or None; got {claims!r}.")
-        rows = ["| scheme | q | claim | fitted order [95% CI] | error at finest Δ | verdict |",
-                "|---|---|---|---|---|---|"]
-        for label, res in self.schemes.items():
-            claim = res.expected if claims is None or label not in claims else claims[label]
-            q = "closed form" if res.q is None else str(res.q)
-            lo, hi = res.order_ci
-            rows.append(f"| {label} | {q} | {claim:g} | {res.order:.3f} [{lo:.3f}, {hi:.3f}] "
-                        f"| {res.errors[-1]:.2e} | {verdict(res.order_ci, claim)} |")
-        return "\n".join(rows)
+        return studies_table({"": self}, claims)
 
     def plot(self, ax=None, slopes: bool = True):
         """Errors against Δ on log axes, ±1.96 standard errors, and dotted reference slopes
@@ -315,6 +309,32 @@ def strong_convergence(
         n_terms=brownian.n_terms,
         wall_time_s=wall_time,
     )
+
+
+_COLUMNS = ("scheme", "q", "claim", "fitted order [95% CI]", "error at finest Δ", "verdict")
+
+
+def studies_table(studies: dict, claims: dict | None = None) -> str:
+    """One Markdown table of several studies, with a first column naming each study (the keys
+    of ``studies``; omitted when the only key is ""). ``claims`` maps scheme labels to the order
+    to judge them against, overriding each scheme's own claim."""
+    if not isinstance(studies, dict) or not all(isinstance(s, ConvergenceStudy) for s in studies.values()):
+        raise TypeError(f"`studies` must be a dict of name -> ConvergenceStudy, got {studies!r}.")
+    if claims is not None and not isinstance(claims, dict):
+        raise TypeError(f"`claims` must be a dict of scheme label -> claimed order, or None; got {claims!r}.")
+    named = list(studies) != [""]
+    columns = (("study",) if named else ()) + _COLUMNS
+    rows = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for name, study in studies.items():
+        for label, res in study.schemes.items():
+            claim = res.expected if claims is None or label not in claims else claims[label]
+            q = "—" if res.form == "ambient" else ("closed form" if res.q is None else str(res.q))
+            lo, hi = res.order_ci
+            cells = ([name] if named else []) + [
+                label, q, f"{claim:g}", f"{res.order:.3f} [{lo:.3f}, {hi:.3f}]", f"{res.errors[-1]:.2e}",
+                verdict(res.order_ci, claim)]
+            rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
 
 
 def _levels(levels) -> list[int]:

@@ -488,13 +488,22 @@ class Stepper:
             trajectory[...] = traj.reshape(trajectory.shape)
         return Y.reshape(y.shape)
 
+    def describe(self) -> str:
+        """The solver in words, e.g. "gSRK1 (SRI2, q = 1)" or "SRK1 (SRI2, ambient)"."""
+        s = self.solver
+        if s.form == "ambient":
+            detail = "ambient"
+        else:
+            detail = "closed-form dexp⁻¹" if self.q is None else f"q = {self.q}"
+        return f"{s.label} ({s.scheme.name}, {detail})"
+
     def _raise_nonfinite(self, paths_bad, n, h, where):
         paths, first_step = where
         index = [paths[p] if len(paths) else int(p) for p in paths_bad[:5]]
         more = f" and {len(paths_bad) - 5} more" if len(paths_bad) > 5 else ""
         step = first_step + n + 1
         raise FloatingPointError(
-            f"the solution of {self.solver.label} became NaN or inf at step {step} (t = {step * h:.6g}) on "
+            f"the solution of {self.describe()} became NaN or inf at step {step} (t = {step * h:.6g}) on "
             f"path(s) {index}{more}: the SDE may blow up, a map may return NaN, or h = {h:.3g} is too large "
             "for it; try a smaller step."
         )

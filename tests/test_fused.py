@@ -134,7 +134,7 @@ def _blow_up_sde():
 
 def test_nonfinite_states_raise_with_step_and_paths():
     sde = _blow_up_sde()  # generic path (the drift is a numpy map)
-    with pytest.raises(FloatingPointError, match=r"gEM became NaN or inf at step \d+ .*path\(s\) \[0, 1, 2\]"):
+    with pytest.raises(FloatingPointError, match=r"gEM \(EM, q = 0\) became NaN or inf at step \d+ .*path\(s\) \[0, 1, 2\]"):
         sk.solve(sde, np.array([2.0]), 1.0, 2.0**-6, sk.Solver("EM"), n_paths=3, chunk_paths=3)
     L = np.zeros((2, 1, 1))
     L[0, 0, 0], L[1, 0, 0] = 2000.0, 1e-3  # dy = 2000 y dt: SRI2 grows y ~1e6-fold a step of 0.5
