@@ -60,20 +60,22 @@ if AVAILABLE:
     _refresh_cache()
 
 
-def jit(fn=None, *, cache: bool = True, refcount: bool = True):
+def jit(fn=None, *, cache: bool = True, refcount: bool = True, strict: bool = False):
     """Compile a kernel: ``nogil`` (threads run kernels in parallel) and cached on disk.
 
     ``cache=False`` is for functions that receive other compiled functions as arguments
     (numba cannot reuse their cache entries across processes). ``refcount=False`` compiles
     without numba's reference counting of arrays: the kernel may then not allocate, but its
     hot loop is free of the atomic increments that every array passed to a helper costs
-    (about half the time of a fused step, and contention between threads).
+    (about half the time of a fused step, and contention between threads). ``strict=True``
+    keeps IEEE arithmetic (no fused multiply-add, no reassociation), for kernels whose
+    results must equal numpy's bit for bit.
     """
     if fn is None:
-        return lambda f: jit(f, cache=cache, refcount=refcount)
+        return lambda f: jit(f, cache=cache, refcount=refcount, strict=strict)
     if not AVAILABLE:
         return fn
-    return _numba.njit(cache=cache, nogil=True, fastmath=_FASTMATH, _nrt=refcount)(fn)
+    return _numba.njit(cache=cache, nogil=True, fastmath=set() if strict else _FASTMATH, _nrt=refcount)(fn)
 
 
 def helper(fn):

@@ -614,3 +614,43 @@ def mr_areas_streams(states, dW, h, n, tail, out):
                 xi[k] = dW[p, s, k] / root_h
             _mr_area_step(xi, normals, n, inverse, tail, h / (2.0 * math.pi), out[p, s])
     return out
+
+
+@_jit(strict=True)
+def chen_coarsen(dW, I10, area, h, factor, dW_out, I10_out, area_out):
+    """Increments (P, S, m) and, when given (non-empty), I_(k,0) and areas (P, S, m, m) on the
+    grid ``factor`` times coarser, into the ``*_out`` arrays (Chen's relation, see
+    :meth:`srkmk.Increments.coarsen`). Every sum runs left to right in IEEE arithmetic."""
+    P, S, m = dW.shape
+    with_I10, with_area = I10.shape[0] > 0, area.shape[0] > 0
+    prefix = np.empty(m)
+    before = np.empty(m)
+    for p in range(P):
+        for J in range(S // factor):
+            first = J * factor
+            for k in range(m):
+                total, i10, lagged = 0.0, 0.0, 0.0
+                for j in range(factor):
+                    x = dW[p, first + j, k]
+                    total += x
+                    if with_I10:
+                        i10 += I10[p, first + j, k]
+                        lagged += x * (h * float(factor - 1 - j))
+                dW_out[p, J, k] = total
+                if with_I10:
+                    I10_out[p, J, k] = i10 + lagged
+            if with_area:
+                for k in range(m):
+                    prefix[k] = 0.0
+                    for l in range(m):
+                        area_out[p, J, k, l] = 0.0
+                for j in range(factor):
+                    i = first + j
+                    for k in range(m):
+                        prefix[k] += dW[p, i, k]
+                        before[k] = prefix[k] - dW[p, i, k]  # ΔW of the group's steps before j
+                    for k in range(m):
+                        for l in range(m):
+                            chen = before[k] * dW[p, i, l] - before[l] * dW[p, i, k]
+                            area_out[p, J, k, l] += area[p, i, k, l] + 0.5 * chen
+    return dW_out

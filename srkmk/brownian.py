@@ -30,10 +30,12 @@ from . import _validation as check
 from . import levy
 
 
-def _group_sums(x: np.ndarray, factor: int) -> np.ndarray:
-    """Sums of ``factor`` consecutive entries along axis 1, added left to right."""
-    shape = (x.shape[0], x.shape[1] // factor, factor) + x.shape[2:]
-    return np.add.accumulate(x.reshape(shape), axis=2)[:, :, -1]
+_EMPTY3, _EMPTY4 = np.empty((0, 0, 0)), np.empty((0, 0, 0, 0))
+
+
+def _given(x: np.ndarray | None, empty: np.ndarray) -> np.ndarray:
+    """``x`` as a contiguous array for a kernel, or ``empty`` (the kernel's "not given")."""
+    return empty if x is None else np.ascontiguousarray(x)
 
 
 @dataclass(frozen=True)
@@ -105,18 +107,13 @@ class Increments:
             return self
         if self.steps % factor:
             raise ValueError(f"`factor` must divide the {self.steps} steps of the block, got {factor}.")
-        dW = _group_sums(self.dW, factor)
-        I10 = area = None
-        if self.I10 is not None:
-            lag = self.h * np.arange(factor - 1, -1, -1, dtype=float)
-            lagged = self.dW * np.tile(lag, self.steps // factor)[None, :, None]
-            I10 = _group_sums(self.I10, factor) + _group_sums(lagged, factor)
-        if self.area is not None:
-            fine = self.dW.reshape((self.dW.shape[0], -1, factor) + self.dW.shape[2:])
-            before = np.add.accumulate(fine, axis=2) - fine  # S_j
-            cross = before[..., :, None] * fine[..., None, :]
-            chen = (cross - np.swapaxes(cross, -1, -2)).reshape(self.area.shape)
-            area = _group_sums(self.area + 0.5 * chen, factor)
+        P, S, m = self.dW.shape
+        coarse = (P, S // factor, m)
+        dW = np.empty(coarse)
+        I10 = None if self.I10 is None else np.empty(coarse)
+        area = None if self.area is None else np.empty(coarse + (m,))
+        _kernels.chen_coarsen(np.ascontiguousarray(self.dW), _given(self.I10, _EMPTY3), _given(self.area, _EMPTY4),
+                              self.h, factor, dW, _given(I10, _EMPTY3), _given(area, _EMPTY4))
         return Increments._unchecked(self.h * factor, dW, I10, area)
 
 
@@ -239,13 +236,25 @@ class BrownianPaths:
                 I10=0.5 * h * (dW + sqrt_h * z[:, :, 1] / np.sqrt(3.0)) if I10 else None,
                 area=self._areas(dW, h, self.n_terms, area_states) if areas else None,
             )
-            grids = {f: fine.coarsen(f) for f in factors}
+            grids = self._chen_grids(fine, factors)
             for f, states in resampled.items():
                 coarse = grids[f]
                 n = levy.mr_terms(m, coarse.h) if self.n_terms is None else self.n_terms
                 grids[f] = Increments._unchecked(coarse.h, coarse.dW, coarse.I10,
                                                   self._areas(coarse.dW, coarse.h, n, states))
             yield grids
+
+    @staticmethod
+    def _chen_grids(fine: Increments, factors: list[int]) -> dict[int, Increments]:
+        """The increments on every grid of ``factors``, each aggregated from the coarsest grid
+        already made whose ratio divides it (Chen's relation is exact, so the order of
+        aggregation changes only rounding; nesting makes a study of many grids cost about
+        one pass over the fine grid)."""
+        made = {1: fine}
+        for f in sorted(set(factors)):
+            base = max(g for g in made if f % g == 0)
+            made[f] = made[base].coarsen(f // base)
+        return {f: made[f] for f in factors}
 
     def _areas(self, dW: np.ndarray, h: float, n: int, states: np.ndarray) -> np.ndarray:
         """Mrongowius–Rößler areas of ΔW (paths, steps, m) from one stream per path."""

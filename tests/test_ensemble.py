@@ -79,7 +79,12 @@ def problem():
 
 
 def _same(a, b):
-    return all(np.array_equal(x, y) for x, y in zip(a, b))
+    # bit-identical; on failure, the message says by how much and where
+    for run, (x, y) in enumerate(zip(a, b)):
+        if not np.array_equal(x, y):
+            rows = np.flatnonzero((x != y).reshape(len(x), -1).any(axis=1))
+            raise AssertionError(f"run {run}: max |difference| {np.abs(x - y).max():.3e} on paths {rows[:10]}")
+    return True
 
 
 @pytest.mark.parametrize("chunk", [500, 173])
