@@ -68,6 +68,16 @@ def test_outputs_exist(out):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
 
 
+def test_every_figure_has_its_numbers(out, conv):
+    """Each figure's JSON beside it (sk.save_figure) holds the numbers the figure shows."""
+    for figure in ("orders", "controls", "cost"):
+        assert (out / f"{figure}.png").is_file() and (out / f"{figure}.json").is_file(), figure
+    assert read_json(out, "orders.json") == conv["orders"]
+    assert read_json(out, "controls.json") == conv["controls"]
+    cost = read_json(out, "cost.json")
+    assert len(cost["rows"]) == len(cost["area_share_of_solve"]) > 0
+
+
 def test_studies_record_areas_and_truncation(conv):
     assert conv["default_q_several_noises"] == sk.DEFAULT_Q_SEVERAL_NOISES
     for pid, m in PROBLEMS.items():
