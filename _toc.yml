@@ -8,5 +8,6 @@ chapters:
   - file: notebooks/04_examples_sym_se3star
   - file: notebooks/05_underwater_vehicle
   - file: notebooks/06_several_noises
+  - file: notebooks/07_weak_convergence
   - file: book/reproduction
   - file: book/bibliography
