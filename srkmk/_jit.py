@@ -26,10 +26,13 @@ except ImportError:
 #: Whether kernels are compiled (numba importable and not disabled).
 AVAILABLE = _numba is not None
 
-# Fused multiply-add and reassociation let LLVM pipeline the row loops (about 1.5x faster).
-# Every path runs the same compiled code, so results stay independent of chunking; they
-# differ from strict IEEE evaluation by a few ulp (tests/test_lie.py and test_fused.py).
-_FASTMATH = {"contract", "reassoc", "nsz"}
+# Reassociation lets LLVM pipeline and vectorise the row loops. Every path runs the same
+# compiled code, so results stay independent of chunking; they differ from strict IEEE
+# evaluation by a few ulp (tests/test_lie.py and test_fused.py). Contraction into fused
+# multiply-adds is left out on purpose: with it, a kernel loaded from the disk cache rounds
+# differently from the same kernel compiled in the running process (measured: 1.9e-15 on
+# 10 of 1200 AUV paths), so a fresh process and a dask worker with a warm cache would disagree.
+_FASTMATH = {"reassoc", "nsz"}
 _PACKAGE = Path(__file__).resolve().parent
 _KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_kernels.py", "_fused.py")
 
@@ -79,10 +82,17 @@ def jit(fn=None, *, cache: bool = True, refcount: bool = True, strict: bool = Fa
 
 
 def helper(fn):
-    """Compile a small helper on scalars and tuples (LLVM inlines it into its callers)."""
+    """Compile a small helper on scalars and tuples (LLVM inlines it into its callers).
+
+    Helpers are not cached on disk: a kernel compiled against a helper loaded from the cache
+    would get its object code, which LLVM cannot inline, and so different machine code (and,
+    with fused multiply-adds, different rounding) than the same kernel compiled in a process
+    that compiled the helper. Uncached, every process compiles every kernel the same way, and
+    results are bit-identical across processes, whatever their caches held.
+    """
     if not AVAILABLE:
         return fn
-    return _numba.njit(cache=True, fastmath=_FASTMATH)(fn)
+    return _numba.njit(cache=False, fastmath=_FASTMATH)(fn)
 
 
 def inline(fn):

@@ -79,41 +79,41 @@ def rows(kernel, *arrays, kind=None, tail=None):
     return result.reshape(shape)
 
 
-@_jit
+@_helper
 def _sinc_closed(x):  # sin θ/θ
     t = math.sqrt(x)
     return math.sin(t) / t
 
 
-@_jit
+@_helper
 def _b_closed(x):  # (1 − cos θ)/θ² = 2 sin²(θ/2)/θ²
     s = math.sin(0.5 * math.sqrt(x))
     return 2.0 * s * s / x
 
 
-@_jit
+@_helper
 def _c_closed(x):  # (θ − sin θ)/θ³
     t = math.sqrt(x)
     return (t - math.sin(t)) / (x * t)
 
 
-@_jit
+@_helper
 def _db_closed(x):  # b' = (sinc/2 − b)/x
     return (0.5 * _sinc_closed(x) - _b_closed(x)) / x
 
 
-@_jit
+@_helper
 def _dc_closed(x):  # c' = (b − 3c)/(2x)
     return (_b_closed(x) - 3.0 * _c_closed(x)) / (2.0 * x)
 
 
-@_jit
+@_helper
 def _c1_closed(x):  # c1 = (1 − s cot s)/x, s = θ/2
     s = 0.5 * math.sqrt(x)
     return (1.0 - s / math.tan(s)) / x
 
 
-@_jit
+@_helper
 def _dc1_closed(x):  # c1' = 1/(8x sin² s) − 1/x² + 1/(4xθ tan s)
     t = math.sqrt(x)
     s = 0.5 * t
@@ -121,7 +121,7 @@ def _dc1_closed(x):  # c1' = 1/(8x sin² s) − 1/x² + 1/(4xθ tan s)
     return 1.0 / (8.0 * x * sn * sn) - 1.0 / (x * x) + 1.0 / (4.0 * x * t * math.tan(s))
 
 
-@_jit
+@_helper
 def _closed(k, x):
     """Closed form of coefficient k, used only for x > x0 (θ bounded away from 0)."""
     if k == 0:
@@ -654,3 +654,21 @@ def chen_coarsen(dW, I10, area, h, factor, dW_out, I10_out, area_out):
                             chen = before[k] * dW[p, i, l] - before[l] * dW[p, i, k]
                             area_out[p, J, k, l] += area[p, i, k, l] + 0.5 * chen
     return dW_out
+
+
+@_jit
+def exact_accumulate(x, high, low):
+    """Add every x[p, c] exactly into the fixed-point buckets of column c: x = M 2^(e − 1127)
+    with |M| < 2^53 goes to bucket e, split into 27-bit halves (high[c, e] += M // 2^27,
+    low[c, e] += M mod 2^27) so that int64 buckets take 2^36 values without overflow."""
+    P, C = x.shape
+    for p in range(P):
+        for c in range(C):
+            v = x[p, c]
+            if v != 0.0:
+                mantissa, exponent = math.frexp(v)
+                M = np.int64(mantissa * 9007199254740992.0)  # 2^53: exact
+                e = exponent - 53 + 1127
+                high[c, e] += M // 134217728  # 2^27
+                low[c, e] += M % 134217728
+    return high

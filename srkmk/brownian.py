@@ -229,7 +229,7 @@ class BrownianPaths:
         for _ in range(self.n_steps // block_steps):
             # Sampling is the one place that loops over paths: one call per path and block.
             for k, stream in enumerate(streams):
-                z[k] = stream.standard_normal((block_steps, 2, m))
+                stream.standard_normal(out=z[k])
             dW = sqrt_h * z[:, :, 0]
             fine = Increments._unchecked(
                 h, dW,

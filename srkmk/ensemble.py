@@ -22,6 +22,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from . import _kernels
 from . import _validation as check
 from ._runner import ChunkTask, progress_bar
 
@@ -29,21 +30,19 @@ from ._runner import ChunkTask, progress_bar
 
 _SHIFT = 1127  # a double is M · 2^E with |M| < 2^53 and E ≥ −1127: sums are integers in units of 2^-1127
 _HALF = 2**27
+_BUCKETS = 2 * _SHIFT  # bucket e holds mantissas scaled by 2^(e − 1127); doubles need e < 2100
 
 
 def _exact_sums(x: np.ndarray) -> list[int]:
     """Exact Σ_p x[p, j] for each column j, as Python integers in units of 2^-1127."""
-    mantissa, exponent = np.frexp(x)  # x = mantissa · 2^exponent, 0.5 ≤ |mantissa| < 1
-    M = (mantissa * 2.0**53).astype(np.int64)  # exact
-    E = exponent.astype(np.int64) - 53 + _SHIFT
+    x = np.ascontiguousarray(x, dtype=float)
+    high = np.zeros((x.shape[1], _BUCKETS), dtype=np.int64)
+    low = np.zeros_like(high)
+    _kernels.exact_accumulate(x, high, low)
     sums = []
-    for j in range(x.shape[1]):
-        order = np.argsort(E[:, j], kind="stable")
-        e, m = E[order, j], M[order, j]
-        starts = np.flatnonzero(np.r_[True, e[1:] != e[:-1]])
-        # split |M| < 2^53 into 27-bit halves so that int64 sums of ≤ 2^36 terms cannot overflow
-        high, low = np.add.reduceat(m // _HALF, starts), np.add.reduceat(m % _HALF, starts)
-        sums.append(sum((int(a) * _HALF + int(b)) << int(k) for a, b, k in zip(high, low, e[starts])))
+    for h, l in zip(high, low):
+        used = np.flatnonzero(h | l)
+        sums.append(sum((int(h[e]) * _HALF + int(l[e])) << int(e) for e in used))
     return sums
 
 
