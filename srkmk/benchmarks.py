@@ -138,10 +138,18 @@ def throughput(n_paths: int, level: int, repeats: int) -> dict:
 
 
 def two_workers(n_paths: int, level: int, repeats: int) -> None:
+    """gSRK1.5 on one worker and on two, in interleaved pairs (this machine's cores are noisy)."""
     sde, y0 = auv_sde(), initial_value()
-    one = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, workers=1, repeats=repeats)
-    two = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, workers=2, repeats=repeats)
-    print(f"  gSRK1.5 1 worker {one / 1e6:.2f}, 2 workers {two / 1e6:.2f}: speed-up {two / one:.2f}")
+    path = BrownianPaths(n_paths, 1, 1.0, 2**level, seed=1)
+    runs = [(SRKMK["gSRK1.5"], 2**level)]
+    simulate(sde, y0, runs, path, workers=2)  # compile outside the timing
+    pairs = [(_best(lambda: simulate(sde, y0, runs, path, workers=1), 1),
+              _best(lambda: simulate(sde, y0, runs, path, workers=2), 1)) for _ in range(2 * repeats)]
+    one, two = min(p[0] for p in pairs), min(p[1] for p in pairs)
+    steps = n_paths * 2**level
+    print(f"  gSRK1.5 1 worker {steps / one / 1e6:.2f}, 2 workers {steps / two / 1e6:.2f}: speed-up {one / two:.2f} "
+          f"(best of {len(pairs)} each; paired runs {min(a / b for a, b in pairs):.2f}-"
+          f"{max(a / b for a, b in pairs):.2f}, median {np.median([a / b for a, b in pairs]):.2f})")
 
 
 def linearity(level: int, repeats: int) -> None:
