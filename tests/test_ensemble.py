@@ -187,8 +187,11 @@ def test_weak_study_flags_levels_hidden_by_noise(rotation_sde):
 
 def test_quadrature_is_converged_and_checks_its_input(rotation_sde):
     sde, _ = rotation_sde
-    a = quadrature_mean(sde, sk.Solver("SRIW1"), np.eye(3), 1.0, 4, nodes=40)
-    b = quadrature_mean(sde, sk.Solver("SRIW1"), np.eye(3), 1.0, 4, nodes=60)
+    # the outermost Gauss–Hermite nodes put |Ω| past π, where gSRK1.5's q = 2 series warns
+    with pytest.warns(RuntimeWarning, match="convergence radius"):
+        a = quadrature_mean(sde, sk.Solver("SRIW1"), np.eye(3), 1.0, 4, nodes=40)
+    with pytest.warns(RuntimeWarning, match="convergence radius"):
+        b = quadrature_mean(sde, sk.Solver("SRIW1"), np.eye(3), 1.0, 4, nodes=60)
     assert np.abs(a - b).max() <= 1e-13
     with pytest.raises(ValueError, match="constant"):
         quadrature_mean(sk.auv_sde(), sk.Solver("EM"), np.eye(3), 1.0, 4)
