@@ -155,9 +155,8 @@ def two_workers(n_paths: int, level: int, repeats: int) -> None:
 def linearity(level: int, repeats: int) -> None:
     sde, y0 = auv_sde(), initial_value()
     per = {}
-    for n_paths in (100, 1000, 10000):
-        steps = 2 ** (level if n_paths < 10000 else level - 2)
-        rate = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, int(np.log2(steps)), repeats=repeats)
+    for n_paths in (100, 1000, 10000):  # the same steps for all: a path's stream is set up once per run
+        rate = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, repeats=repeats)
         per[n_paths] = 1e9 / rate
         print(f"  {n_paths:6d} paths: {per[n_paths]:6.0f} ns per path-step")
     slope = (per[10000] * 10000 - per[100] * 100) / (10000 - 100)

@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import polygamma
 
 from . import _kernels
 from . import _validation as check
@@ -67,6 +66,8 @@ def mr_normals(m: int, n: int) -> int:
 
 def tail_scale(n: int) -> float:
     # a_n = √(2 ψ'(n + 1)), ψ' the trigamma function: Σ_{r>n} 1/r² = ψ'(n + 1)
+    from scipy.special import polygamma  # imported on use: scipy costs 0.3 s of `import srkmk`
+
     return math.sqrt(2.0 * float(polygamma(1, n + 1)))
 
 

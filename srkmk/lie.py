@@ -42,7 +42,6 @@ from math import factorial
 from typing import Callable
 
 import numpy as np
-from scipy.linalg import expm
 
 from . import _kernels
 from ._series import bernoulli_fraction
@@ -340,6 +339,8 @@ def _matrix_algebra(name, dim, n, hat, vee):
         return vee(A @ B - B @ A)
 
     def exp(v):
+        from scipy.linalg import expm  # imported on use: scipy.linalg costs 0.3 s of `import srkmk`
+
         return expm(hat(v))
 
     def norm(v):
@@ -549,6 +550,8 @@ def _dexp_block(algebra, v, h):
     Z[..., :n, :n] = X
     Z[..., n:, n:] = X
     Z[..., :n, n:] = H
+    from scipy.linalg import expm
+
     E = expm(Z)
     # D expm(X)^{-1} = (expm(X)^{-T} D^T)^T
     DT = np.linalg.solve(E[..., :n, :n].swapaxes(-1, -2), E[..., :n, n:].swapaxes(-1, -2))
