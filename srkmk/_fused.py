@@ -32,6 +32,11 @@ OUTSIDE, SINGULAR = 1, 2
 
 # --- so(3) acting on (3, k) matrices (k = 1: vectors in R³), state y[i k + j] = Y[i, j] ---------
 
+# The dimensions of so(3) and of se(3) = se(3)*, passed to the block kernel as compile-time
+# constants: with constant trip counts LLVM unrolls the component loops of the stages (gSRK1.5
+# on the AUV: 15% faster than with the trip count read from the arrays).
+_SO3, _SE3 = 3, 6
+
 @inline
 def _so3_act(omega, y0, out):
     w = get3(omega, 0)
@@ -346,23 +351,24 @@ def _ambient_finish(act, y, new, yy):
 
 @inline
 def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params,
-             ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages):
+             ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages, dim, D):
     """Advance the states Y (P, D) over the S steps of the increments, in place.
 
     tableau = (A0, A1, B0, B1, α, β1, β2, β3, β4); plan (4, s) int: needs_a, needs_b,
     h0_is_x, h1_is_x. dW (P, S, m); I10 (P, S, m) or empty; area (P, S, m, m) or empty
     (A = 0); ``general``: the general-noise form (double integrals) instead of the scalar
-    form. traj (S, P, D) or empty; bad (P,) gets the first non-finite step or −1; status
-    (P,) the flags. ``vectors`` and ``stages`` are the workspace (:func:`workspace`).
+    form. ``dim`` and ``D`` are the lengths of an algebra (or ambient) row and of a state
+    row, constants where the entry point knows them. traj (S, P, D) or empty; bad (P,) gets
+    the first non-finite step or −1; status (P,) the flags. ``vectors`` and ``stages`` are
+    the workspace (:func:`workspace`).
     """
     A0, A1, B0, B1, alpha, beta1, beta2, beta3, beta4 = tableau
     X, H, new, aX, y = vectors[0], vectors[1], vectors[2], vectors[3], vectors[4]
     ws = vectors[5:]
     bX, a_vals, b_vals, I, weights = stages
-    P, D = Y.shape
+    P = Y.shape[0]
     S, m = dW.shape[1], dW.shape[2]
     s = alpha.shape[0]
-    dim = X.shape[0]
     sqrt_h = math.sqrt(h)
     has_I10, has_area, save = I10.shape[0] > 0, area.shape[0] > 0, traj.shape[0] > 0
     for c in range(dim):
@@ -487,7 +493,7 @@ def advance_so3_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, 
     _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
              _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_series, _so3_dexpinv_d_series, _so3_dexp,
              _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages)
+             bad, status, vectors, stages, _SO3, Y.shape[1])
 
 
 @jit(refcount=False)
@@ -496,7 +502,7 @@ def advance_so3_closed(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, 
     _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
              _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_closed, _so3_dexpinv_d_closed, _so3_dexp,
              _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages)
+             bad, status, vectors, stages, _SO3, Y.shape[1])
 
 
 @jit(refcount=False)
@@ -505,7 +511,7 @@ def advance_so3_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area,
     _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
              _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexp, _so3_dexp, _so3_dexp,
              _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages)
+             bad, status, vectors, stages, vectors[0].shape[0], Y.shape[1])
 
 
 @jit(refcount=False)
@@ -514,7 +520,7 @@ def advance_se3_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, 
     _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
              _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_series, _se3_dexpinv_d_series, _se3_dexp,
              _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages)
+             bad, status, vectors, stages, _SE3, _SE3)
 
 
 @jit(refcount=False)
@@ -523,7 +529,7 @@ def advance_se3_closed(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, 
     _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
              _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_closed, _se3_dexpinv_d_closed, _se3_dexp,
              _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages)
+             bad, status, vectors, stages, _SE3, _SE3)
 
 
 @jit(refcount=False)
@@ -532,7 +538,7 @@ def advance_se3_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area,
     _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
              _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexp, _se3_dexp, _se3_dexp,
              _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages)
+             bad, status, vectors, stages, _SE3, _SE3)
 
 
 @jit(refcount=False)
@@ -541,7 +547,7 @@ def advance_translation_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10
     _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
              _tr_act, _tr_gen, _tr_gen_jvp, _tr_dexpinv, _tr_dexpinv_d, _tr_dexp,
              _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages)
+             bad, status, vectors, stages, vectors[0].shape[0], Y.shape[1])
 
 
 @jit(refcount=False)
@@ -550,7 +556,7 @@ def advance_translation_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I1
     _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
              _tr_act, _tr_gen, _tr_gen_jvp, _tr_dexp, _tr_dexp, _tr_dexp,
              _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages)
+             bad, status, vectors, stages, vectors[0].shape[0], Y.shape[1])
 
 
 #: Cached kernels for the built-in actions with affine maps: (action, variant) -> kernel.
@@ -590,7 +596,7 @@ def advance_rows_series(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_
     """The SRKMK block kernel for user row maps (compiled once per process and combination)."""
     _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish, act, gen, gen_jvp, dexpinv, dexpinv_d, dexp,
              maps, maps_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad,
-             status, vectors, stages)
+             status, vectors, stages, vectors[0].shape[0], Y.shape[1])
 
 
 @jit(cache=False, refcount=False)
@@ -599,7 +605,7 @@ def advance_rows_ambient(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps
     """The ambient block kernel for user row maps."""
     _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish, act, gen, gen_jvp, dexpinv,
              dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general,
-             traj, bad, status, vectors, stages)
+             traj, bad, status, vectors, stages, vectors[0].shape[0], Y.shape[1])
 
 
 #: The kernels for user row maps, per variant (the closed form differs only in its ops).

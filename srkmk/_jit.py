@@ -26,13 +26,11 @@ except ImportError:
 #: Whether kernels are compiled (numba importable and not disabled).
 AVAILABLE = _numba is not None
 
-# Reassociation lets LLVM pipeline and vectorise the row loops. Every path runs the same
-# compiled code, so results stay independent of chunking; they differ from strict IEEE
-# evaluation by a few ulp (tests/test_lie.py and test_fused.py). Contraction into fused
-# multiply-adds is left out on purpose: with it, a kernel loaded from the disk cache rounds
-# differently from the same kernel compiled in the running process (measured: 1.9e-15 on
-# 10 of 1200 AUV paths), so a fresh process and a dask worker with a warm cache would disagree.
-_FASTMATH = {"reassoc", "nsz"}
+# Kernels use IEEE arithmetic: no fast-math reassociation or contraction into fused
+# multiply-adds. With either, a kernel loaded from the disk cache rounded differently from the
+# same kernel compiled in the running process (contraction: 1.9e-15 on 10 of 1200 AUV paths;
+# reassociation, once the stage loops were unrolled: 4.4e-16 on 2), so a dask worker with a
+# warm cache and a fresh client would disagree. IEEE costs no measurable speed here.
 _PACKAGE = Path(__file__).resolve().parent
 _KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_kernels.py", "_fused.py")
 
@@ -63,22 +61,20 @@ if AVAILABLE:
     _refresh_cache()
 
 
-def jit(fn=None, *, cache: bool = True, refcount: bool = True, strict: bool = False):
+def jit(fn=None, *, cache: bool = True, refcount: bool = True):
     """Compile a kernel: ``nogil`` (threads run kernels in parallel) and cached on disk.
 
     ``cache=False`` is for functions that receive other compiled functions as arguments
     (numba cannot reuse their cache entries across processes). ``refcount=False`` compiles
     without numba's reference counting of arrays: the kernel may then not allocate, but its
     hot loop is free of the atomic increments that every array passed to a helper costs
-    (about half the time of a fused step, and contention between threads). ``strict=True``
-    keeps IEEE arithmetic (no fused multiply-add, no reassociation), for kernels whose
-    results must equal numpy's bit for bit.
+    (about half the time of a fused step, and contention between threads).
     """
     if fn is None:
-        return lambda f: jit(f, cache=cache, refcount=refcount, strict=strict)
+        return lambda f: jit(f, cache=cache, refcount=refcount)
     if not AVAILABLE:
         return fn
-    return _numba.njit(cache=cache, nogil=True, fastmath=set() if strict else _FASTMATH, _nrt=refcount)(fn)
+    return _numba.njit(cache=cache, nogil=True, _nrt=refcount)(fn)
 
 
 def helper(fn):
@@ -92,7 +88,7 @@ def helper(fn):
     """
     if not AVAILABLE:
         return fn
-    return _numba.njit(cache=False, fastmath=_FASTMATH)(fn)
+    return _numba.njit(cache=False)(fn)
 
 
 def inline(fn):
@@ -100,7 +96,7 @@ def inline(fn):
     those that take other compiled functions as arguments (their callers stay cacheable)."""
     if not AVAILABLE:
         return fn
-    return _numba.njit(inline="always", fastmath=_FASTMATH)(fn)
+    return _numba.njit(inline="always")(fn)
 
 
 def _identity(value):
@@ -121,4 +117,4 @@ def compile_rows(fn):
     """``fn`` as a compiled row function: compiled as is if it is not already (no disk cache)."""
     if fn is None or not AVAILABLE or is_compiled(fn):
         return fn
-    return _numba.njit(nogil=True, fastmath=_FASTMATH)(fn)
+    return _numba.njit(nogil=True)(fn)

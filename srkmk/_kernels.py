@@ -616,7 +616,7 @@ def mr_areas_streams(states, dW, h, n, tail, out):
     return out
 
 
-@_jit(strict=True)
+@_jit
 def chen_coarsen(dW, I10, area, h, factor, dW_out, I10_out, area_out):
     """Increments (P, S, m) and, when given (non-empty), I_(k,0) and areas (P, S, m, m) on the
     grid ``factor`` times coarser, into the ``*_out`` arrays (Chen's relation, see
