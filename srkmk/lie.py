@@ -544,14 +544,14 @@ def _dexp_block(algebra, v, h):
     ``expm`` at ``X`` in direction ``H``, so ``dexp_X(H) = D expm(X)^{-1}``
     [HLW06, Sec. III.4].
     """
+    from scipy.linalg import expm  # imported on use, as in _matrix_algebra
+
     X, H = algebra.hat(v), algebra.hat(h)
     n = X.shape[-1]
     Z = np.zeros(X.shape[:-2] + (2 * n, 2 * n))
     Z[..., :n, :n] = X
     Z[..., n:, n:] = X
     Z[..., :n, n:] = H
-    from scipy.linalg import expm
-
     E = expm(Z)
     # D expm(X)^{-1} = (expm(X)^{-T} D^T)^T
     DT = np.linalg.solve(E[..., :n, :n].swapaxes(-1, -2), E[..., :n, n:].swapaxes(-1, -2))
