@@ -3,15 +3,15 @@
 Measured with these set-ups (400 paths, h = 2^-3 … 2^-8, reference on the same paths at 2^-11,
 fitted slopes with 95% bootstrap intervals):
 
-* R², dX = A X dt + Σ B_k X dW_k with [B_1, B_2] ≠ 0, SRI2 against SRI2: 0.996 [0.974, 1.020]
-  with the Mrongowius–Rößler areas; 0.503 with A = 0 (commutative approximation) and 0.504 with
-  areas drawn afresh on every grid. EM: 0.498.
+* R², dX = A X dt + Σ B_k X dW_k with [B_1, B_2] ≠ 0, SRI2 against SRI2: 0.994 [0.972, 1.018]
+  with the Mrongowius–Rößler areas; 0.503 [0.479, 0.528] with A = 0 (commutative approximation)
+  and 0.484 [0.462, 0.505] with areas drawn afresh on every grid. EM: 0.494.
 * S², the drifted Brownian motion of srkmk.models.sphere (m = 3), gSRK1 against ambient SRI2:
-  1.008 [0.991, 1.024] with the default q = 1; 0.474 with q = 0 (which the paper's Theorem 3.2
-  would allow) and 0.495 with A = 0. gEM: 0.476.
+  1.005 [0.987, 1.021] with the default q = 1; 0.480 [0.457, 0.502] with q = 0 (which the
+  paper's Theorem 3.2 would allow) and 0.495 [0.472, 0.517] with A = 0. gEM: 0.482.
 
 We require ≥ 0.9 for order 1 (≥ 4 half-widths below the measured value) and ≤ 0.65 for the
-negative controls (≥ 6 half-widths above their measured 0.47–0.50, and far from 1).
+negative controls (≥ 6 half-widths above their measured 0.48–0.50, and far from 1).
 """
 from __future__ import annotations
 
