@@ -10,7 +10,6 @@ One rule decides whether a measured order reproduces a claimed one (:func:`verdi
 """
 from __future__ import annotations
 
-import json
 import numbers
 import time
 from dataclasses import asdict, dataclass
@@ -174,8 +173,8 @@ class SchemeConvergence:
 class ConvergenceStudy:
     """The result of :func:`strong_convergence`.
 
-    ``table()`` and ``plot()`` report it; ``to_dict()`` and ``to_json(path)`` record it
-    (with every parameter, the Lévy-area method and its number of terms).
+    ``table()`` and ``plot()`` report it; ``to_dict()`` records it (with every parameter, the
+    Lévy-area method and its number of terms), for :func:`srkmk.save_json`.
     """
 
     schemes: dict
@@ -191,10 +190,6 @@ class ConvergenceStudy:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-    def to_json(self, path) -> None:
-        with open(path, "w") as fh:
-            json.dump(self.to_dict(), fh, indent=2)
 
     def table(self, claims: dict | None = None) -> str:
         """A Markdown table: scheme, q, claimed order, fitted order [95% CI], error at the

@@ -17,7 +17,6 @@ half-width z·√(Σ_j Var_j / N).
 """
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict, dataclass
 
@@ -73,7 +72,8 @@ class WeakConvergence:
 
 @dataclass
 class WeakStudy:
-    """The result of :func:`weak_convergence`; ``table``, ``plot``, ``to_dict``, ``to_json``."""
+    """The result of :func:`weak_convergence`; ``table()`` and ``plot()`` report it, ``to_dict()``
+    records it (for :func:`srkmk.save_json`)."""
 
     schemes: dict
     reference: str
@@ -87,10 +87,6 @@ class WeakStudy:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-    def to_json(self, path) -> None:
-        with open(path, "w") as fh:
-            json.dump(self.to_dict(), fh, indent=2)
 
     def table(self) -> str:
         rows = ["| scheme | claim | fitted weak order [95% CI] | levels fitted | verdict |", "|---|---|---|---|---|"]
