@@ -485,7 +485,9 @@ def workspace(srkmk: bool, d: int, D: int, m: int, s: int) -> tuple:
 #
 # Per built-in action with affine maps: the SRKMK form with the series or the closed-form dexp⁻¹,
 # and the ambient form (which uses no dexp⁻¹), each compiled and cached on first use. Compiling
-# only the variant a solve needs keeps the first solve short.
+# only the variant a solve needs keeps the first solve short. They are written out rather than
+# made by a factory because numba's disk cache finds a kernel by its function's name and place
+# in the source, so each cached variant must be a function of its own.
 
 @jit(refcount=False)
 def advance_so3_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,

@@ -208,13 +208,19 @@ class ConvergenceStudy:
                                label=f"{res.label}: {res.order:.2f}")[0]
             if slopes:
                 ax.plot(dt, err[0] * (dt / dt[0]) ** res.expected, ":", color=line.get_color(), lw=1)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("step size Δ")
-        ax.set_ylabel(r"strong error $E\,\|y_{\mathrm{ref}}(T) - y_\Delta(T)\|$")
-        ax.grid(True, which="major", alpha=0.3)
-        ax.legend(fontsize=8, title="fitted order (dotted: claimed slope)", title_fontsize=8)
-        return ax
+        return _log_axes(ax, r"strong error $E\,\|y_{\mathrm{ref}}(T) - y_\Delta(T)\|$",
+                        "fitted order (dotted: claimed slope)")
+
+
+def _log_axes(ax, ylabel: str, legend_title: str):
+    """Finish a convergence plot: log–log axes against the step size Δ, grid and legend."""
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("step size Δ")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="major", alpha=0.3)
+    ax.legend(fontsize=8, title=legend_title, title_fontsize=8)
+    return ax
 
 
 def strong_convergence(

@@ -25,7 +25,7 @@ import numpy as np
 from . import _validation as check
 from ._runner import run_chunks
 from .brownian import BrownianPaths
-from .convergence import _levels, fit_order, slopes, verdict
+from .convergence import _levels, _log_axes, fit_order, slopes, verdict
 from .ensemble import Statistics, check_functional, functional_values
 from .integrate import Solver, plan_task
 from .sde import ManifoldSDE
@@ -112,13 +112,8 @@ class WeakStudy:
             if ok.any():
                 anchor = np.flatnonzero(ok)[0]
                 ax.plot(dt, err[anchor] * (dt / dt[anchor]) ** res.expected, ":", color=line.get_color(), lw=1)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("step size Δ")
-        ax.set_ylabel(r"weak error $|E\,\varphi(y_\Delta(T)) - E\,\varphi(y(T))|$")
-        ax.grid(True, which="major", alpha=0.3)
-        ax.legend(fontsize=8, title="fitted weak order (hollow: not resolved)", title_fontsize=8)
-        return ax
+        return _log_axes(ax, r"weak error $|E\,\varphi(y_\Delta(T)) - E\,\varphi(y(T))|$",
+                        "fitted weak order (hollow: not resolved)")
 
 
 class _WeakReduce:
