@@ -29,7 +29,7 @@ from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dex
 from .maps import AffineMaps, RowMaps
 from .models.auv import AUVParameters, auv_parameters, auv_sde, casimirs, initial_value
 from .models.sphere import sphere_sde
-from .records import save_figure, save_json
+from .records import Chapter, machine, save_figure, save_json
 from .sde import LieAlgebraSDE, ManifoldSDE, directional_derivative
 from .tableaux import EM, SCHEMES, SRI2, SRIW1, SRITableau, get_scheme
 
@@ -45,7 +45,7 @@ __all__ = [
     "dexpinv_operator", "gl", "se3", "so", "so3",
     "AffineMaps", "RowMaps",
     "AUVParameters", "auv_parameters", "auv_sde", "casimirs", "initial_value",
-    "sphere_sde", "save_figure", "save_json",
+    "sphere_sde", "Chapter", "machine", "save_figure", "save_json",
     "LieAlgebraSDE", "ManifoldSDE", "directional_derivative",
     "EM", "SCHEMES", "SRI2", "SRIW1", "SRITableau", "get_scheme",
 ]

@@ -99,6 +99,19 @@ def inline(fn):
     return _numba.njit(inline="always")(fn)
 
 
+def cache_state() -> str:
+    """``"disabled"`` without numba, ``"warm"`` if srkmk's disk cache holds compiled kernels
+    (of the current sources), else ``"cold"``."""
+    if not AVAILABLE:
+        return "disabled"
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    cache = Path(root) if root else _PACKAGE / "__pycache__"
+    try:
+        return "warm" if any(cache.rglob("*.nbi")) else "cold"
+    except OSError:
+        return "cold"
+
+
 def _identity(value):
     return value
 
