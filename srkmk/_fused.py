@@ -9,8 +9,9 @@ The arithmetic is that of :func:`srkmk.integrate.sri_step` with
 * an algebra element is a row of length d, a state a row of length D (C order);
 * the action (``act``, ``gen``, ``gen_jvp``), the algebra (``dexpinv``, ``dexpinv_d``, ``dexp``)
   and the maps (``maps``, ``maps_jvp``) are row functions passed to :func:`_advance`, which
-  numba specialises for each combination. The built-in combinations have cached entry points
-  (:data:`ENTRY_POINTS`); user row maps go through :func:`advance_rows`, compiled per process.
+  numba specialises for each combination. This row kernel runs user row maps
+  (:func:`advance_rows_series`, compiled per process); the built-in actions with affine maps
+  run the same arithmetic across paths in SIMD lanes (:mod:`srkmk._lanes`).
 
 Flags returned per path: :data:`OUTSIDE` (a truncated dexp⁻¹ series was evaluated at |ω| ≥ π),
 :data:`SINGULAR` (a closed-form dexp⁻¹ at |ω| = 2πk); a non-finite state stops the path and
@@ -31,11 +32,6 @@ OUTSIDE, SINGULAR = 1, 2
 
 
 # --- so(3) acting on (3, k) matrices (k = 1: vectors in R³), state y[i k + j] = Y[i, j] ---------
-
-# The dimensions of so(3) and of se(3) = se(3)*, passed to the block kernel as compile-time
-# constants: with constant trip counts LLVM unrolls the component loops of the stages (gSRK1.5
-# on the AUV: 15% faster than with the trip count read from the arrays).
-_SO3, _SE3 = 3, 6
 
 @inline
 def _so3_act(omega, y0, out):
@@ -197,32 +193,6 @@ def _tr_dexpinv_d(coeffs, omega, domega, h, out):
 def _tr_dexp(omega, v, out):
     for i in range(out.shape[0]):
         out[i] = v[i]
-
-
-# --- Affine maps f_k(y) = L_k y + c_k (srkmk.AffineMaps.params) ----------------------------------
-
-@inline
-def _affine_row(k, i, y, params):
-    # (L_k y)_i over the nonzeros of row i, left to right (as AffineMaps does in numpy)
-    indptr, cols, values = params[0], params[1], params[2]
-    row = k * params[3].shape[1] + i
-    acc = 0.0
-    for n in range(indptr[row], indptr[row + 1]):
-        acc += values[n] * y[cols[n]]
-    return acc
-
-
-@inline
-def _affine_maps(k, y, params, out):
-    c = params[3]
-    for i in range(out.shape[0]):
-        out[i] = _affine_row(k, i, y, params) + c[k, i]
-
-
-@inline
-def _affine_jvp(k, y, dy, params, out):
-    for i in range(out.shape[0]):
-        out[i] = _affine_row(k, i, dy, params)
 
 
 # --- The coefficients of the two forms ------------------------------------------------------------
@@ -481,98 +451,11 @@ def workspace(srkmk: bool, d: int, D: int, m: int, s: int) -> tuple:
     return vectors, stages
 
 
-# --- Entry points ----------------------------------------------------------------------------------
+# --- Row maps ---------------------------------------------------------------------------------------
 #
-# Per built-in action with affine maps: the SRKMK form with the series or the closed-form dexp⁻¹,
-# and the ambient form (which uses no dexp⁻¹), each compiled and cached on first use. Compiling
-# only the variant a solve needs keeps the first solve short. They are written out rather than
-# made by a factory because numba's disk cache finds a kernel by its function's name and place
-# in the source, so each cached variant must be a function of its own.
-
-@jit(refcount=False)
-def advance_so3_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                       vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_series, _so3_dexpinv_d_series, _so3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SO3, Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_so3_closed(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                       vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_closed, _so3_dexpinv_d_closed, _so3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SO3, Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_so3_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                        vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexp, _so3_dexp, _so3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, vectors[0].shape[0], Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_se3_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                       vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_series, _se3_dexpinv_d_series, _se3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SE3, _SE3)
-
-
-@jit(refcount=False)
-def advance_se3_closed(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                       vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_closed, _se3_dexpinv_d_closed, _se3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SE3, _SE3)
-
-
-@jit(refcount=False)
-def advance_se3_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                        vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexp, _se3_dexp, _se3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SE3, _SE3)
-
-
-@jit(refcount=False)
-def advance_translation_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                               vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _tr_act, _tr_gen, _tr_gen_jvp, _tr_dexpinv, _tr_dexpinv_d, _tr_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, vectors[0].shape[0], Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_translation_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                                vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _tr_act, _tr_gen, _tr_gen_jvp, _tr_dexp, _tr_dexp, _tr_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, vectors[0].shape[0], Y.shape[1])
-
-
-#: Cached kernels for the built-in actions with affine maps: (action, variant) -> kernel.
-ENTRY_POINTS = {
-    ("so3_left", "series"): advance_so3_series,
-    ("so3_left", "closed"): advance_so3_closed,
-    ("so3_left", "ambient"): advance_so3_ambient,
-    ("se3_dual", "series"): advance_se3_series,
-    ("se3_dual", "closed"): advance_se3_closed,
-    ("se3_dual", "ambient"): advance_se3_ambient,
-    ("translation", "series"): advance_translation_series,
-    ("translation", "ambient"): advance_translation_ambient,
-}
-ENTRY_POINTS["translation", "closed"] = advance_translation_series  # dexp⁻¹ = id either way
+# The row functions of the built-in actions combine with user row maps (srkmk.RowMaps) in a kernel
+# compiled once per process; the built-in actions with affine maps run the lane kernels of
+# srkmk._lanes instead.
 
 #: The row functions of each built-in action and variant, for user row maps:
 #: (act, gen, gen_jvp, dexpinv, dexpinv_d, dexp).

@@ -32,7 +32,7 @@ AVAILABLE = _numba is not None
 # reassociation, once the stage loops were unrolled: 4.4e-16 on 2), so a dask worker with a
 # warm cache and a fresh client would disagree. IEEE costs no measurable speed here.
 _PACKAGE = Path(__file__).resolve().parent
-_KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_kernels.py", "_fused.py")
+_KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_kernels.py", "_fused.py", "_lanes.py")
 
 
 def _refresh_cache() -> None:
@@ -119,6 +119,15 @@ def _identity(value):
 #: ``literally(x)`` in a kernel makes numba compile one specialisation per value of the
 #: argument x and prune the branches that do not apply; a no-op without numba.
 literally = _numba.literally if AVAILABLE else _identity
+
+
+def inlined(fn):
+    """A helper, compiled again to be inlined by numba into its callers: for the bodies of the lane
+    loops of :mod:`srkmk._lanes`, which LLVM vectorises only if they hold no calls (it does not
+    inline the larger helpers by itself)."""
+    if not AVAILABLE:
+        return fn
+    return _numba.njit(inline="always")(fn.py_func)
 
 
 def is_compiled(fn) -> bool:

@@ -51,8 +51,8 @@ _NTERMS = np.array([len(row) for row in _rows])
 _TIERS = np.array([1e-3, 1e-2, 0.1, 0.5])
 _NTERMS_TIER = np.array([[len(truncated(SERIES[name], min(t, _SWITCH[name]))) for t in _TIERS]
                          for name in COEFFICIENTS])
-_FAST_X = float(_TIERS[1])
-_FAST_TERMS = int(_NTERMS_TIER[:, 1].max())  # terms that reach unit roundoff on [0, _FAST_X] for every coefficient
+FAST_X = float(_TIERS[1])
+_FAST_TERMS = int(_NTERMS_TIER[:, 1].max())  # terms that reach unit roundoff on [0, FAST_X] for every coefficient
 _TAYLOR = np.zeros((len(_rows), max(_NTERMS)))
 for _i, _row in enumerate(_rows):
     _TAYLOR[_i, : len(_row)] = _row
@@ -167,15 +167,28 @@ def _coef_tiered(k, x):
 
 
 @_inline
-def _coef(k, x):
-    """Coefficient k at x = θ² ≥ 0. SRKMK stages mostly have x ≤ 1e-2, where a fixed number
-    of Taylor terms, unrolled, reaches unit roundoff; larger x take the tiered path."""
-    if x <= _FAST_X:
-        out = _TAYLOR[k, _FAST_TERMS - 1]
-        for j in range(_FAST_TERMS - 2, -1, -1):
-            out = out * x + _TAYLOR[k, j]
-        return out
+def fast_coef(k, x):
+    """Coefficient k at 0 ≤ x ≤ FAST_X by Horner on a fixed number of Taylor terms, unrolled and
+    branch-free (exact to unit roundoff there; the lane kernels evaluate it on every path)."""
+    out = _TAYLOR[k, _FAST_TERMS - 1]
+    for j in range(_FAST_TERMS - 2, -1, -1):
+        out = out * x + _TAYLOR[k, j]
+    return out
+
+
+@_inline
+def slow_coef(k, x):
+    """Coefficient k at any x ≥ 0 (the tiered Taylor polynomials and the closed forms)."""
     return _coef_tiered(np.int64(k), x)  # one compiled slow path for every k, not one per literal k
+
+
+@_inline
+def _coef(k, x):
+    """Coefficient k at x = θ² ≥ 0. SRKMK stages mostly have x ≤ FAST_X = 1e-2, where a fixed
+    number of Taylor terms, unrolled, reaches unit roundoff; larger x take the tiered path."""
+    if x <= FAST_X:
+        return fast_coef(k, x)
+    return slow_coef(k, x)
 
 
 @_jit
@@ -356,20 +369,30 @@ def so3_psi_d1_row(kind, w, a, h):
 
 
 @_helper
+def se3_psi_co(co, w, u, h, k):
+    # Ψ(v)(h, k) = (ψ(ω)h, Dψ(ω)[u]h + ψ(ω)k), co = (p, p', p'', r, r', r'') at x = ω·ω
+    return _psi(co, w, h), add3(_psi_d1(co, w, u, h), _psi(co, w, k))
+
+
+@_helper
+def se3_psi_d1_co(co, w, u, a, b, h, k):
+    # DΨ(v)[(a, b)](h, k) = (Dψ[a]h, D²ψ[u, a]h + Dψ[b]h + Dψ[a]k)
+    second = add3(_psi_d2(co, w, u, a, h), add3(_psi_d1(co, w, b, h), _psi_d1(co, w, a, k)))
+    return _psi_d1(co, w, a, h), second
+
+
+@_helper
 def se3_psi_row(kind, w, u, h, k):
-    # Ψ(v)(h, k) = (ψ(ω)h, Dψ(ω)[u]h + ψ(ω)k)
     x = dot3(w, w)
-    co = _coefficients(kind, x, 1)
-    return _psi(co, w, h), add3(_psi_d1(co, w, u, h), _psi(co, w, k)), singular(kind, x)
+    first, second = se3_psi_co(_coefficients(kind, x, 1), w, u, h, k)
+    return first, second, singular(kind, x)
 
 
 @_helper
 def se3_psi_d1_row(kind, w, u, a, b, h, k):
-    # DΨ(v)[(a, b)](h, k) = (Dψ[a]h, D²ψ[u, a]h + Dψ[b]h + Dψ[a]k)
     x = dot3(w, w)
-    co = _coefficients(kind, x, 2)
-    second = add3(_psi_d2(co, w, u, a, h), add3(_psi_d1(co, w, b, h), _psi_d1(co, w, a, k)))
-    return _psi_d1(co, w, a, h), second, singular(kind, x)
+    first, second = se3_psi_d1_co(_coefficients(kind, x, 2), w, u, a, b, h, k)
+    return first, second, singular(kind, x)
 
 
 @_helper
@@ -387,18 +410,23 @@ def rotate(sinc, b, w, x):
 
 
 @_helper
-def se3_translation(w, u, b):
-    # r = J u, J = I + ((1 − cos θ)/θ²) W + ((θ − sin θ)/θ³) W²
+def se3_translation(w, u, b, c):
+    # r = J u, J = I + b W + c W², b = (1 − cos θ)/θ², c = (θ − sin θ)/θ³
     wu = cross3(w, u)
-    return add3(u, comb3(b, wu, _coef(_C, dot3(w, w)), cross3(w, wu)))
+    return add3(u, comb3(b, wu, c, cross3(w, wu)))
+
+
+@_helper
+def se3_dual_act(sinc, b, c, w, u, pi, p):
+    # Λ(exp(ω, u), (π, p)) = (Rπ + r × Rp, Rp), R = exp(ω̂), r = J u   (paper Sec. 2.4, example 4)
+    Rp = rotate(sinc, b, w, p)
+    return add3(rotate(sinc, b, w, pi), cross3(se3_translation(w, u, b, c), Rp)), Rp
 
 
 @_helper
 def se3_dual_act_row(w, u, pi, p):
-    # Λ(exp(ω, u), (π, p)) = (Rπ + r × Rp, Rp), R = exp(ω̂), r = J u   (paper Sec. 2.4, example 4)
     sinc, b = rotation_coefficients(w)
-    Rp = rotate(sinc, b, w, p)
-    return add3(rotate(sinc, b, w, pi), cross3(se3_translation(w, u, b), Rp)), Rp
+    return se3_dual_act(sinc, b, _coef(_C, dot3(w, w)), w, u, pi, p)
 
 
 @_helper
@@ -556,7 +584,7 @@ def se3_exp(v):
         w, u = _get(v, i, 0), _get(v, i, 3)
         sinc, b = rotation_coefficients(w)
         _put_rotation(out, i, sinc, b, w)
-        Ju = se3_translation(w, u, b)
+        Ju = se3_translation(w, u, b, _coef(_C, dot3(w, w)))
         out[i, 0, 3], out[i, 1, 3], out[i, 2, 3], out[i, 3, 3] = Ju[0], Ju[1], Ju[2], 1.0
     return out
 

@@ -353,22 +353,23 @@ class Stepper:
         kernel, maps = sde.action.kernel, sde.compiled
         if not _jit.AVAILABLE or kernel is None or maps is None:
             return None
-        from . import _fused
+        from . import _fused, _lanes
         from .maps import AffineMaps
 
         q = self.q
         variant = "ambient" if solver.form == "ambient" else ("closed" if q is None else "series")
         if isinstance(maps, AffineMaps):
-            entry = _fused.ENTRY_POINTS[kernel, variant]
+            entry, workspace = _lanes.ENTRY_POINTS[kernel, variant], _lanes.workspace
         else:
             ops = _fused.ACTION_OPS[kernel, variant] + (maps.evaluate, maps.jvp)
             kernel_for_rows = _fused.ROW_KERNELS[variant]
 
             def entry(params, *args):
                 kernel_for_rows(*ops, params, *args)
+            workspace = _fused.workspace
         tableau, plan = self.plan.kernel_data()
         constants = (maps.params, solver.ito_correction, _dexpinv_coefficients(q), tableau, plan)
-        return entry, constants
+        return entry, constants, workspace
 
     def advance(self, y: np.ndarray, inc: Increments, trajectory: np.ndarray | None = None,
                 where: tuple[range, int] = (range(0), 0)) -> np.ndarray:
@@ -457,15 +458,16 @@ class Stepper:
         return unflat(x)
 
     def _advance_fused(self, y, inc, trajectory, where):
-        entry, constants = self.fused
+        entry, constants, workspace = self.fused
         P, S = y.shape[0], inc.steps
-        Y = np.ascontiguousarray(y.reshape(P, -1), dtype=float)
+        # the kernel writes the states in place: a read-only array (np.broadcast_to) is copied
+        Y = np.require(y.reshape(P, -1), dtype=float, requirements=("C", "W"))
         general = self.sde.n_noise > 1
         I10 = np.ascontiguousarray(inc.I10) if self.uses_I10 else _EMPTY3
         area = np.ascontiguousarray(inc.area) if general and inc.area is not None else _EMPTY4
         traj = np.empty((S, P, Y.shape[1])) if trajectory is not None else _EMPTY3
         bad, status = np.empty(P, dtype=np.int64), np.empty(P, dtype=np.int64)
-        from ._fused import OUTSIDE, SINGULAR, workspace
+        from ._fused import OUTSIDE, SINGULAR
 
         vectors, stages = workspace(self.solver.form == "srkmk", self.sde.action.algebra.dim, Y.shape[1],
                                     self.sde.n_noise, self.plan.tableau.stages)

@@ -175,3 +175,87 @@ def test_no_jit_fallback_runs_and_agrees(tmp_path):
     z = sk.solve(sk.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
     np.testing.assert_allclose(np.load(tmp_path / "nojit.npy"), np.concatenate([y.ravel(), z.ravel()]),
                                rtol=0, atol=1e-13)
+
+
+# --- the lane kernels (srkmk._lanes): partial lanes, chunkings, per-path flags -------------------------
+
+@pytest.mark.parametrize("name", ["AUV on se(3)*", "S^2 m=3", "SO(3) m=1", "R^4 m=2"])
+@pytest.mark.parametrize("n_paths", [1, 7, 1001])
+def test_lanes_equal_generic_for_path_counts_off_the_lane_width(name, n_paths):
+    from srkmk._lanes import LANES
+
+    assert n_paths % LANES  # a partial last lane (1 and 7: the only lane)
+    sde, y0 = MANIFOLDS[name]()
+    worst = {}
+    for solver in _solvers(sde.n_noise):
+        fused, generic = fused_and_generic(sde, y0, solver, n_steps=8, n_paths=n_paths)
+        worst[f"{solver.label} {solver.form} q={solver.q} ito={solver.ito_correction}"] = relerr(fused, generic)
+    assert max(worst.values()) <= 1e-13, {k: f"{v:.1e}" for k, v in worst.items() if v > 1e-13}
+
+
+@pytest.mark.parametrize("solver", [sk.Solver("SRIW1"), sk.Solver("SRIW1", q=None), sk.Solver("SRIW1", form="ambient")])
+def test_lanes_are_bit_identical_across_chunkings_and_workers(solver):
+    sde, y0 = sk.auv_sde(), sk.initial_value()
+    path = sk.BrownianPaths(1000, 1, 0.5, 64, seed=11)
+    runs = [(solver, 64)]
+    reference = sk.simulate(sde, y0, runs, path, chunk_paths=1000, workers=1)[0]
+    for chunk, workers in ((1, 1), (7, 2), (64, 1), (64, 2), (1000, 2)):
+        other = sk.simulate(sde, y0, runs, path, chunk_paths=chunk, workers=workers)[0]
+        assert np.array_equal(other, reference), (chunk, workers)
+
+
+def _kernel_call(sde, solver, Y, dW, I10):
+    """One call of the compiled kernel of ``solver`` on given states and increments: (Y, bad, status)."""
+    from srkmk.integrate import Stepper, _EMPTY3, _EMPTY4
+
+    stepper = Stepper(solver, sde)
+    entry, constants, workspace = stepper.fused
+    P = Y.shape[0]
+    bad, status = np.empty(P, dtype=np.int64), np.empty(P, dtype=np.int64)
+    vectors, stages = workspace(True, sde.action.algebra.dim, Y.shape[1], sde.n_noise, stepper.plan.tableau.stages)
+    entry(*constants, 2.0**-6, Y, dW, I10, _EMPTY4, False, _EMPTY3, bad, status, vectors, stages)
+    return Y, bad, status
+
+
+def test_a_lane_flags_only_its_path_outside_the_series_radius():
+    from srkmk._fused import OUTSIDE
+    from srkmk._lanes import LANES
+
+    P = LANES + 5
+    rng = np.random.default_rng(4)
+    dW = 2.0**-3 * rng.standard_normal((P, 4, 1))
+    dW[LANES + 2, 1, 0] = 40.0  # |Ω| ≫ π on one path of the second (partial) lane, and dW[3] in the first
+    dW[3, 2, 0] = -40.0
+    Y = np.tile(sk.initial_value(), (P, 1))
+    _, bad, status = _kernel_call(sk.auv_sde(), sk.Solver("SRIW1", q=2), Y, dW, 0.01 * dW)
+    assert np.flatnonzero(status & OUTSIDE).tolist() == [3, LANES + 2]
+    assert (np.delete(bad, [3, LANES + 2]) == -1).all()  # the other paths stay finite
+
+
+def test_a_non_finite_state_on_one_path_of_a_lane_names_that_path():
+    sde, y0 = sk.auv_sde(), sk.initial_value()
+    Y0 = np.tile(y0, (10, 1))
+    Y0[6] *= 1e200  # finite, but the quadratic vector fields overflow on the first step
+    stepper = plan_task(sde, y0, [(sk.Solver("SRIW1"), 4)], sk.BrownianPaths(10, 1, 1.0, 4, 0)).steppers[0]
+    (grids,) = sk.BrownianPaths(10, 1, 1.0, 4, 0).blocks(range(10), 4, (1,), I10=True)
+    with pytest.raises(FloatingPointError, match=r"at step 1 .*path\(s\) \[6\]:"):
+        stepper.advance(Y0, grids[1])
+
+
+@pytest.mark.parametrize("kind", ["read-only", "broadcast", "non-contiguous", "Fortran order", "int", "float32"])
+def test_advance_and_simulate_take_any_real_state_array(kind):
+    sde, y0 = sk.auv_sde(), sk.initial_value()
+    base = np.tile(y0, (4, 1))
+    arrays = {"read-only": base.copy(), "broadcast": np.broadcast_to(y0, (4, 6)),
+              "non-contiguous": np.repeat(base, 2, axis=1)[:, ::2], "Fortran order": np.asfortranarray(base),
+              "int": np.ones((4, 6), dtype=int), "float32": base.astype(np.float32)}
+    y = arrays[kind]
+    y.flags.writeable = kind not in ("read-only", "broadcast")
+    expected = base if kind not in ("int", "float32") else y.astype(float)
+    path = sk.BrownianPaths(4, 1, 1.0, 8, 0)
+    stepper = plan_task(sde, y0, [(sk.Solver("SRIW1"), 8)], path).steppers[0]
+    (grids,) = path.blocks(range(4), 8, (1,), I10=True)
+    want = stepper.advance(expected.copy(), grids[1])
+    assert np.array_equal(stepper.advance(y, grids[1]), want)
+    assert np.array_equal(sk.simulate(sde, y, [(sk.Solver("SRIW1"), 8)], path)[0],
+                          sk.simulate(sde, expected.copy(), [(sk.Solver("SRIW1"), 8)], path)[0])
