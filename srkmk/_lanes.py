@@ -46,12 +46,12 @@ assert FAST_X < 1.0  # singular() needs θ² > 1, so only lanes on the exact pat
 
 # --- lane helpers -----------------------------------------------------------------------------------
 
-@inline
+@helper
 def _get3(a, row, l):
     return (a[row * LANES + l], a[(row + 1) * LANES + l], a[(row + 2) * LANES + l])
 
 
-@inline
+@helper
 def _put3(a, row, l, v):
     a[row * LANES + l], a[(row + 1) * LANES + l], a[(row + 2) * LANES + l] = v[0], v[1], v[2]
 
@@ -69,7 +69,8 @@ def _squares(omega, x):
 @helper
 def _coefs(k, x, out, slow):
     # coefficient k of srkmk._kernels at x: the polynomial on every path, then the exact
-    # value on the paths beyond FAST_X, if the lane has any (_kernels._coef, path by path)
+    # value on the paths beyond FAST_X, if the lane has any (_kernels._coef, path by path).
+    # Callers pass k as an int64, not a literal: one compiled helper for every coefficient.
     for l in range(LANES):
         out[l] = fast_coef(k, x[l])
     if slow:
@@ -83,20 +84,20 @@ def _psi_coefficients(kind, order, x, slow, co, fl):
     """(p, p', p'', r, r', r'') of ``kind`` into co[0..5] (_kernels._coefficients), the entries
     above ``order`` left unset; SINGULAR into the flags of the paths where dexp is singular."""
     if kind == KIND_DEXP:
-        _coefs(_B, x, co[0], slow)
-        _coefs(_C, x, co[3], slow)
+        _coefs(np.int64(_B), x, co[0], slow)
+        _coefs(np.int64(_C), x, co[3], slow)
         if order >= 1:
-            _coefs(_B + 1, x, co[1], slow)
-            _coefs(_C + 1, x, co[4], slow)
+            _coefs(np.int64(_B + 1), x, co[1], slow)
+            _coefs(np.int64(_C + 1), x, co[4], slow)
         if order >= 2:
-            _coefs(_B + 2, x, co[2], slow)
-            _coefs(_C + 2, x, co[5], slow)
+            _coefs(np.int64(_B + 2), x, co[2], slow)
+            _coefs(np.int64(_C + 2), x, co[5], slow)
     else:
-        _coefs(_C1, x, co[3], slow)
+        _coefs(np.int64(_C1), x, co[3], slow)
         if order >= 1:
-            _coefs(_C1 + 1, x, co[4], slow)
+            _coefs(np.int64(_C1 + 1), x, co[4], slow)
         if order >= 2:
-            _coefs(_C1 + 2, x, co[5], slow)
+            _coefs(np.int64(_C1 + 2), x, co[5], slow)
         if slow:
             for l in range(LANES):
                 if singular(kind, x[l]):
@@ -114,13 +115,13 @@ def _co(kind, order, co, l):
     return p, p1, p2, co[3][l], r1, r2
 
 
-@inline
+@helper
 def _pair(a, l, six):
     # an so(3) element as (ω, 0), an se(3) element as (ω, u)
     return _get3(a, 0, l), (_get3(a, 3, l) if six else ZERO3)
 
 
-@inline
+@helper
 def _put_pair(a, l, six, w, u):
     _put3(a, 0, l, w)
     if six:
@@ -230,8 +231,8 @@ def _so3_act(omega, y0, out, fl, lw):
     # Rodrigues, column by column (_kernels.rotate)
     x, sinc, b = lw[0], lw[1], lw[2]
     slow = _squares(omega, x)
-    _coefs(_SINC, x, sinc, slow)
-    _coefs(_B, x, b, slow)
+    _coefs(np.int64(_SINC), x, sinc, slow)
+    _coefs(np.int64(_B), x, b, slow)
     k = y0.shape[0] // (3 * LANES)
     for j in range(k):
         for l in range(LANES):
@@ -285,9 +286,9 @@ def _so3_dexp(omega, v, out, fl, lw):
 def _se3_act(omega, y0, out, fl, lw):
     x, sinc, b, c = lw[0], lw[1], lw[2], lw[3]
     slow = _squares(omega, x)
-    _coefs(_SINC, x, sinc, slow)
-    _coefs(_B, x, b, slow)
-    _coefs(_C, x, c, slow)
+    _coefs(np.int64(_SINC), x, sinc, slow)
+    _coefs(np.int64(_B), x, b, slow)
+    _coefs(np.int64(_C), x, c, slow)
     for l in range(LANES):
         pi, p = _se3_dual_act(sinc[l], b[l], c[l], _get3(omega, 0, l), _get3(omega, 3, l), _get3(y0, 0, l),
                              _get3(y0, 3, l))
@@ -414,9 +415,23 @@ def _add_half(out, a):
 
 @helper
 def _copy(out, a):
+    for e in range(out.shape[0]):
+        out[e] = a[e]
+
+
+@helper
+def _axpy(out, a, x):
+    # out += a x, entry by entry (a a constant of the tableau)
+    for e in range(out.shape[0]):
+        out[e] += a * x[e]
+
+
+@helper
+def _axpy_lanes(out, x, scale):
+    # out += x scale, scale (LANES,) one number per path
     for i in range(out.shape[0] // LANES):
         for l in range(LANES):
-            out[i * LANES + l] = a[i * LANES + l]
+            out[i * LANES + l] += x[i * LANES + l] * scale[l]
 
 
 @inline
@@ -424,7 +439,7 @@ def _lie_at_x(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, param
               y, X, aX, bX, ws, fl, lw):
     # at Ω = 0: drift f_0(y) + ½ Σ Df_k(y)[F_k(y)], diffusion f_k(y)
     dy, f, jv = ws[1], ws[2], ws[5]
-    maps(0, y, params, aX)
+    maps(np.int64(0), y, params, aX)
     for k in range(1, m + 1):
         maps(k, y, params, f)
         _copy(bX[k - 1], f)
@@ -440,7 +455,7 @@ def _lie_drift(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, para
     # dexp⁻¹_Ω(f_0(z) + ½ Σ Df_k(z)[λ_*(dexp_Ω g_k)(z)]) + ½ Σ ∂_Ω dexp⁻¹[g_k](f_k(z)), z = λ(Ω, y)
     yy, dy, f, g, v, jv, acc, corr = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7]
     act(omega, y, yy, fl, lw)
-    maps(0, yy, params, acc)
+    maps(np.int64(0), yy, params, acc)
     if ito:
         for i in range(corr.shape[0] // LANES):
             for l in range(LANES):
@@ -483,7 +498,7 @@ def _ambient_drift(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, 
                    y, z, out, ws, fl, lw):
     # F_0(z) + ½ Σ_k [λ_*(Df_k(z)[F_k(z)])(z) + D_z λ_*(f_k(z))(z)[F_k(z)]]
     f, jv, t1, t2, tk = ws[2], ws[5], ws[8], ws[9], ws[10]
-    maps(0, z, params, f)
+    maps(np.int64(0), z, params, f)
     gen(f, z, out)
     for k in range(1, m + 1):
         maps(k, z, params, f)
@@ -542,9 +557,7 @@ def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d,
     s = alpha.shape[0]
     sqrt_h = math.sqrt(h)
     has_I10, has_area, save = I10.shape[0] > 0, area.shape[0] > 0, traj.shape[0] > 0
-    for c in range(dim):
-        for l in range(LANES):
-            X[c * LANES + l] = 0.0
+    X[:] = 0.0
     for p0 in range(0, P, LANES):
         valid = min(LANES, P - p0)
         for l in range(LANES):
@@ -563,16 +576,16 @@ def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d,
                 for k in range(m):
                     for j in range(m):
                         for l in range(LANES):
-                            I[j, k * LANES + l] = 0.5 * noise[j * LANES + l] * noise[k * LANES + l]
+                            I[j, k, l] = 0.5 * noise[j * LANES + l] * noise[k * LANES + l]
                         if has_area:
                             for l in range(LANES):
-                                I[j, k * LANES + l] += area[src[l], n, j, k]
+                                I[j, k, l] += area[src[l], n, j, k]
                     for l in range(LANES):
-                        I[k, k * LANES + l] -= 0.5 * h
+                        I[k, k, l] -= 0.5 * h
                 for i in range(s):
                     for k in range(m):
                         for l in range(LANES):
-                            weights[i, k * LANES + l] = beta1[i] * noise[k * LANES + l] + beta2[i] * sqrt_h
+                            weights[i, k, l] = beta1[i] * noise[k * LANES + l] + beta2[i] * sqrt_h
             else:
                 # β1 ΔW + β2 I_(1,1)/√h + β3 I_(1,0)/h + β4 I_(1,1,1)/h,
                 # I_(1,1) = (ΔW² − h)/2, I_(1,1,1) = (ΔW³ − 3hΔW)/6
@@ -583,7 +596,7 @@ def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d,
                         w = noise[l]
                         w2 = (w * w - h) / (2.0 * sqrt_h)
                         w4 = (w * w - 3.0 * h) * w / (6.0 * h)
-                        weights[i, l] = beta1[i] * w + beta2[i] * w2 + beta3[i] * i10[l] + beta4[i] * w4
+                        weights[i, 0, l] = beta1[i] * w + beta2[i] * w2 + beta3[i] * i10[l] + beta4[i] * w4
             at_x(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, m,
                  y, X, aX, bX, ws, fl, lw)
             # stages H0_i (drift) and H1_i / H^(k)_i (diffusion), i = 1..s
@@ -595,16 +608,11 @@ def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d,
                         _copy(H, X)
                         for j in range(i):
                             if A0[i, j] != 0.0:
-                                step = A0[i, j] * h
-                                for c in range(dim):
-                                    for l in range(LANES):
-                                        H[c * LANES + l] += step * a_vals[j, c * LANES + l]
+                                _axpy(H, A0[i, j] * h, a_vals[j])
                             if B0[i, j] != 0.0:
                                 for l in range(LANES):
                                     scale[l] = B0[i, j] * i10[l]
-                                for c in range(dim):
-                                    for l in range(LANES):
-                                        H[c * LANES + l] += b_vals[j, 0, c * LANES + l] * scale[l]
+                                _axpy_lanes(H, b_vals[j, 0], scale)
                         drift(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito,
                               coeffs, m, y, H, a_vals[i], ws, fl, lw)
                 if plan[1, i]:
@@ -616,40 +624,27 @@ def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d,
                         _copy(H, X)
                         for j in range(i):
                             if A1[i, j] != 0.0:
-                                step = A1[i, j] * h
-                                for c in range(dim):
-                                    for l in range(LANES):
-                                        H[c * LANES + l] += step * a_vals[j, c * LANES + l]
+                                _axpy(H, A1[i, j] * h, a_vals[j])
                             if B1[i, j] != 0.0:
                                 if general:  # Σ_l B1_ij b^l(H^(l)_j) I_(l,k)/√h
                                     for j2 in range(m):
                                         for l in range(LANES):
-                                            scale[l] = B1[i, j] * I[j2, k * LANES + l] / sqrt_h
-                                        for c in range(dim):
-                                            for l in range(LANES):
-                                                H[c * LANES + l] += b_vals[j, j2, c * LANES + l] * scale[l]
+                                            scale[l] = B1[i, j] * I[j2, k, l] / sqrt_h
+                                        _axpy_lanes(H, b_vals[j, j2], scale)
                                 else:
-                                    step = B1[i, j] * sqrt_h
-                                    for c in range(dim):
-                                        for l in range(LANES):
-                                            H[c * LANES + l] += b_vals[j, 0, c * LANES + l] * step
+                                    _axpy(H, B1[i, j] * sqrt_h, b_vals[j, 0])
                         column(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito,
                                coeffs, k + 1, y, H, b_vals[i, k], ws, fl, lw)
             # X' = X + Σ α_i a(H0_i) h + Σ_i Σ_k w_ik b^k(H_i)
             _copy(new, X)
             for i in range(s):
                 if alpha[i] != 0.0:
-                    step = alpha[i] * h
-                    for c in range(dim):
-                        for l in range(LANES):
-                            new[c * LANES + l] += step * a_vals[i, c * LANES + l]
+                    _axpy(new, alpha[i] * h, a_vals[i])
                 weighted = beta1[i] != 0.0 or beta2[i] != 0.0 or (not general and (beta3[i] != 0.0
                                                                                   or beta4[i] != 0.0))
                 if plan[1, i] and weighted:
                     for k in range(m if general else 1):
-                        for c in range(dim):
-                            for l in range(LANES):
-                                new[c * LANES + l] += b_vals[i, k, c * LANES + l] * weights[i, k * LANES + l]
+                        _axpy_lanes(new, b_vals[i, k], weights[i, k])
             finish(act, y, new, ws[0], fl, lw)
             finite = True
             for i in range(D):
@@ -678,8 +673,8 @@ def workspace(srkmk: bool, d: int, D: int, m: int, s: int) -> tuple:
 
     Lanes of n components are flat, (n LANES,) with entry (i, l) at i LANES + l, so that LLVM sees
     constant distances between rows. vectors: X, H, new, aX (dim); y, yy, dy (D); f, g, v, jv, acc,
-    corr (d); t1, t2, tk (D). stages: b(X) (m, dim), a(H0_i) (s, dim), b^k(H_i) (s, m, dim), I (m, m),
-    weights (s, m), and the lane scratch: flags, first non-finite step, source path (int); ΔW (m);
+    corr (d); t1, t2, tk (D). stages: b(X) (m, dim), a(H0_i) (s, dim), b^k(H_i) (s, m, dim), and
+    per path I (m, m) and the weights (s, m), and the lane scratch: flags, first non-finite step, source path (int); ΔW (m);
     I_(1,0)/h, a stage scale, θ² and six coefficients (1); two se(3) elements T, S of the series (6).
     """
     dim = d if srkmk else D
@@ -687,7 +682,7 @@ def workspace(srkmk: bool, d: int, D: int, m: int, s: int) -> tuple:
     lanes = (tuple(np.zeros(LANES, dtype=np.int64) for _ in range(3)) + (np.zeros(m * LANES),)
              + tuple(np.zeros(LANES) for _ in range(9)) + (np.zeros(6 * LANES), np.zeros(6 * LANES)))
     stages = (np.zeros((m, dim * LANES)), np.zeros((s, dim * LANES)), np.zeros((s, m, dim * LANES)),
-              np.zeros((m, m * LANES)), np.zeros((s, m * LANES)), lanes)
+              np.zeros((m, m, LANES)), np.zeros((s, m, LANES)), lanes)
     return vectors, stages
 
 
