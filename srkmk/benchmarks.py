@@ -6,7 +6,10 @@ repeats, measured in one process so that ratios are meaningful on a noisy machin
 * **Throughput** at 1000 paths × 2^10 steps, one worker: srkmk's gEM, gSRK1, gSRK1.5 against a
   hand-written, vectorised numpy implementation of the same scheme in R⁶ with the analytic
   Itô drift of the AUV (:func:`numpy_auv`; it includes drawing its normals, as srkmk does).
-* **Two workers**: gSRK1.5 on both cores against one.
+* **Flops**: per path-step of each kernel, counted as it executes (:mod:`srkmk._flops`), and the
+  GFLOP/s the kernel alone reaches next to the core's scalar and AVX2 peaks (:func:`core_peaks`).
+* **Two workers**: gSRK1.5 on both cores against one: the median and spread of interleaved
+  paired runs.
 * **Linearity**: the cost per path-step at 100, 1000 and 10000 paths, and the fixed cost per step.
 * **Several noises**: gSRK1 on S² (m = 3) with Mrongowius–Rößler areas, and the share of the
   area generation.
@@ -29,9 +32,10 @@ import tracemalloc
 
 import numpy as np
 
+from . import _flops
 from .brownian import BrownianPaths
 from .convergence import strong_convergence
-from .integrate import Solver, simulate
+from .integrate import Solver, plan_task, simulate
 from .models.auv import AUVParameters, auv_sde, initial_value
 from .models.sphere import sphere_sde
 
@@ -122,6 +126,54 @@ def numpy_rate(scheme, n_paths, level, repeats=3) -> float:
     return n_paths * 2**level / _best(lambda: numpy_auv(scheme, n_paths, 2**level), repeats)
 
 
+def core_peaks() -> tuple[float, float, float]:
+    """(GHz, scalar and AVX2 peak GFLOP/s) of one core, by the model below.
+
+    The clock is the first ``cpu MHz`` of /proc/cpuinfo (2.45 GHz if absent). Zen 3 issues to
+    four floating-point pipes a cycle, two that multiply and two that add. srkmk's kernels may
+    not contract a multiply and an add into an FMA (IEEE arithmetic, :mod:`srkmk._jit`), so a
+    cycle retires at most 4 flops on scalars and 4 × 4 = 16 on AVX2 vectors of four doubles.
+    """
+    ghz = 2.45
+    try:
+        with open("/proc/cpuinfo") as info:
+            ghz = next(float(line.split(":")[1]) for line in info if line.startswith("cpu MHz")) / 1e3
+    except (OSError, StopIteration, ValueError):
+        pass
+    return ghz, 4 * ghz, 16 * ghz
+
+
+def kernel_rate(sde, y0, solver, n_paths, level, repeats=3, seed=1) -> float:
+    """Path-steps per second of the compiled step alone, on increments drawn before the timing
+    (median of ``repeats``, process CPU time)."""
+    path = BrownianPaths(n_paths, sde.n_noise, 1.0, 2**level, seed)
+    stepper = plan_task(sde, y0, [(solver, 2**level)], path, workers=1).steppers[0]
+    (grids,) = path.blocks(range(n_paths), 2**level, (1,), I10=stepper.uses_I10, areas=stepper.uses_iterated)
+    y = np.array(np.broadcast_to(y0, (n_paths,) + sde.state_shape))
+    stepper.advance(y[:4].copy(), BrownianPaths(4, sde.n_noise, 2.0**(1 - level), 2, seed).increments())  # compile
+    times = []
+    for _ in range(repeats):
+        start = time.process_time()
+        stepper.advance(y.copy(), grids[1])
+        times.append(time.process_time() - start)
+    return n_paths * 2**level / float(np.median(times))
+
+
+def flops(n_paths: int, level: int, repeats: int) -> None:
+    """Flops per path-step of each kernel (counted, :mod:`srkmk._flops`) and the rate they reach."""
+    sde, y0 = auv_sde(), initial_value()
+    ghz, scalar, simd = core_peaks()
+    print(f"  one core at {ghz:.2f} GHz: peak {scalar:.1f} GFLOP/s scalar, {simd:.1f} with AVX2 (4 and 16 flops a "
+          "cycle: two multiply and two add pipes, no FMA)")
+    kernels = dict(SRKMK, **{"gSRK1.5 closed": Solver("SRIW1", q=None), "SRK1.5 ambient": Solver("SRIW1", form="ambient")})
+    for label, solver in kernels.items():
+        counted = _flops.count(solver.scheme.name, solver.form, solver.q)
+        rate = kernel_rate(sde, y0, solver, n_paths, level, repeats)
+        gflops = counted["flops"] * rate / 1e9
+        print(f"  {label:15s} {counted['flops']:7.1f} flops + {counted['sqrt']:.0f} sqrt per path-step; kernel alone "
+              f"{rate / 1e6:6.2f} M path-steps/s = {gflops:5.1f} GFLOP/s ({gflops / simd:.0%} of the AVX2 peak)")
+
+
 def throughput(n_paths: int, level: int, repeats: int) -> dict:
     sde, y0 = auv_sde(), initial_value()
     rows = {}
@@ -143,13 +195,13 @@ def two_workers(n_paths: int, level: int, repeats: int) -> None:
     path = BrownianPaths(n_paths, 1, 1.0, 2**level, seed=1)
     runs = [(SRKMK["gSRK1.5"], 2**level)]
     simulate(sde, y0, runs, path, workers=2)  # compile outside the timing
-    pairs = [(_best(lambda: simulate(sde, y0, runs, path, workers=1), 1),
-              _best(lambda: simulate(sde, y0, runs, path, workers=2), 1)) for _ in range(2 * repeats)]
-    one, two = min(p[0] for p in pairs), min(p[1] for p in pairs)
+    pairs = np.array([(_best(lambda: simulate(sde, y0, runs, path, workers=1), 1),
+                       _best(lambda: simulate(sde, y0, runs, path, workers=2), 1)) for _ in range(2 * repeats)])
+    speedup = pairs[:, 0] / pairs[:, 1]
+    one, two = np.median(pairs, axis=0)
     steps = n_paths * 2**level
-    print(f"  gSRK1.5 1 worker {steps / one / 1e6:.2f}, 2 workers {steps / two / 1e6:.2f}: speed-up {one / two:.2f} "
-          f"(best of {len(pairs)} each; paired runs {min(a / b for a, b in pairs):.2f}-"
-          f"{max(a / b for a, b in pairs):.2f}, median {np.median([a / b for a, b in pairs]):.2f})")
+    print(f"  gSRK1.5 1 worker {steps / one / 1e6:.2f}, 2 workers {steps / two / 1e6:.2f} (medians): speed-up of "
+          f"{len(pairs)} interleaved pairs median {np.median(speedup):.2f}, spread {speedup.min():.2f}-{speedup.max():.2f}")
 
 
 def linearity(level: int, repeats: int) -> None:
@@ -178,8 +230,6 @@ def several_noises(n_paths: int, level: int, repeats: int) -> None:
           f"areas {1e9 * (with_areas - without) / (n_paths * 2**level):.0f} ns of "
           f"{1e9 * total / (n_paths * 2**level):.0f} ns per path-step "
           f"({100 * (with_areas - without) / total:.0f}%)")
-    from .integrate import plan_task
-
     task = plan_task(sde, x0, [(Solver("SRI2"), 2**level)], path, workers=1)
     mb = task.chunk_paths * task.block * (3 * 3 + 3 * 3) * 8 / 2**20
     print(f"  one chunk of {task.chunk_paths} paths holds about {mb:.0f} MB of increments "
@@ -276,6 +326,8 @@ def main(argv=None) -> None:
     print(f"load average {os.getloadavg()[0]:.2f}; rates in M path-steps/s, best of {repeats}")
     print(f"AUV, {args.paths} paths x 2^{args.level} steps, one worker:")
     throughput(args.paths, args.level, repeats)
+    print("Flops (AUV, kernel alone, one worker):")
+    flops(args.paths, args.level, repeats)
     print("Both cores:")
     two_workers(args.paths, args.level, repeats)
     print("Cost against paths (gSRK1.5):")
