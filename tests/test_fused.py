@@ -259,3 +259,20 @@ def test_advance_and_simulate_take_any_real_state_array(kind):
     assert np.array_equal(stepper.advance(y, grids[1]), want)
     assert np.array_equal(sk.simulate(sde, y, [(sk.Solver("SRIW1"), 8)], path)[0],
                           sk.simulate(sde, expected.copy(), [(sk.Solver("SRIW1"), 8)], path)[0])
+
+
+def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
+    """Kernels compiled in the process and kernels loaded from the disk cache agree bit for bit."""
+    script = textwrap.dedent("""
+        import numpy as np, srkmk as sk
+        y = sk.solve(sk.auv_sde(), sk.initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
+        np.save(r"{out}", y)
+    """)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    results = []
+    for run in ("cold", "warm"):
+        out = tmp_path / f"{run}.npy"
+        subprocess.run([sys.executable, "-c", script.format(out=out)], check=True, env=env, timeout=600)
+        results.append(np.load(out))
+    here = sk.solve(sk.auv_sde(), sk.initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
+    assert np.array_equal(results[0], results[1]) and np.array_equal(results[0], here)
