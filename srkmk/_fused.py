@@ -13,9 +13,9 @@ The arithmetic is that of :func:`srkmk.integrate.sri_step` with
   (:func:`advance_rows_series`, compiled per process); the built-in actions with affine maps
   run the same arithmetic across paths in SIMD lanes (:mod:`srkmk._lanes`).
 
-Flags returned per path: :data:`OUTSIDE` (a truncated dexp⁻¹ series was evaluated at |ω| ≥ π),
-:data:`SINGULAR` (a closed-form dexp⁻¹ at |ω| = 2πk); a non-finite state stops the path and
-records the step in ``bad``.
+Flags returned per path (by both kernels): :data:`OUTSIDE` (a truncated dexp⁻¹ series was
+evaluated at |ω| ≥ π), :data:`SINGULAR` (a closed-form dexp⁻¹ at |ω| = 2πk); ``bad`` gets the
+first step with a non-finite state (here the path then stops; the lane kernels run its lane on).
 """
 from __future__ import annotations
 

@@ -5,8 +5,9 @@ increments ``(paths, m)``; trajectories are ``(steps + 1, paths, *state_shape)``
 
 Each run of :func:`simulate` is planned once: the tableau plan, the dexp⁻¹ operator for q
 and, when the SDE's maps and action have compiled forms (:mod:`srkmk.maps`), the fused
-kernel of :mod:`srkmk._fused`, which advances a chunk of paths through a whole block of
-steps in one call. Otherwise the vectorised numpy step below runs, looping in Python over
+kernel, which advances a chunk of paths through a whole block of steps in one call: across
+paths in SIMD lanes for affine maps (:mod:`srkmk._lanes`), path by path for user row maps
+(:mod:`srkmk._fused`). Otherwise the vectorised numpy step below runs, looping in Python over
 time steps only. Both give the same numbers to rounding (``tests/test_fused.py``).
 """
 from __future__ import annotations
