@@ -7,14 +7,16 @@ The flat public namespace; see the modules for details:
 * :mod:`srkmk.maps` — maps f_k as affine data or compiled row functions (the fast path)
 * :mod:`srkmk.sde` — the SDE (1) and its Lie-algebra form with the Itô correction
 * :mod:`srkmk.tableaux` — Euler–Maruyama, Rößler SRI2 and SRIW1 as data
-* :mod:`srkmk.integrate` — the SRI step, SRKMK (Algorithm 3.1), solvers, the driver
+* :mod:`srkmk.sri` — the SRI step on Rⁿ, vectorised over paths
+* :mod:`srkmk.solver` — :class:`Solver` (scheme, form, truncation) and its planned step
+* :mod:`srkmk.integrate` — planning a simulation; :func:`simulate` and :func:`solve`
 * :mod:`srkmk.levy` — iterated integrals and Lévy areas (Mrongowius–Rößler)
 * :mod:`srkmk.brownian` — shared Brownian increments and exact aggregation
+* :mod:`srkmk.ensemble` — exact statistics and expectations on executors and dask clusters
 * :mod:`srkmk.convergence` — strong-convergence studies with error bars
-* :mod:`srkmk.ensemble` — chunks on executors and dask clusters; exact expectations
 * :mod:`srkmk.weak` — weak-convergence studies with Monte Carlo error bars
 * :mod:`srkmk.models` — the underwater vehicle of Sec. 4; Brownian motion on S²
-* :mod:`srkmk.records` — figures saved with the numbers they show (JSON)
+* :mod:`srkmk.records` — figures saved with their numbers; each chapter's claims and cost
 """
 from .actions import Action, isospectral, left_multiplication, rotation, se3_dual, translation
 from .brownian import BrownianPaths, Increments
@@ -22,15 +24,16 @@ from .ensemble import Statistics, expectation
 from .weak import WeakConvergence, WeakStudy, weak_convergence
 from .convergence import (ORDER_TOLERANCE, ConvergenceStudy, SchemeConvergence, bootstrap_orders, fit_order,
                           strong_convergence, studies_table, verdict)
-from .integrate import DEFAULT_Q, DEFAULT_Q_SEVERAL_NOISES, Solver, Stepper, TableauPlan, simulate, solve, sri_step
+from .integrate import simulate, solve
 from .levy import LEVY_AREA_METHODS, iterated_integrals, mr_areas, mr_terms
 from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dexpinv, dexpinv_derivative,
                   dexpinv_operator, gl, se3, so, so3)
 from .maps import AffineMaps, RowMaps
-from .models.auv import AUVParameters, auv_parameters, auv_sde, casimirs, initial_value
+from .models.auv import AUVParameters, auv_casimirs, auv_initial_value, auv_parameters, auv_sde
 from .models.sphere import sphere_sde
 from .records import Chapter, machine, save_figure, save_json
 from .sde import LieAlgebraSDE, ManifoldSDE, directional_derivative
+from .solver import DEFAULT_Q, DEFAULT_Q_SEVERAL_NOISES, Solver
 from .tableaux import EM, SCHEMES, SRI2, SRIW1, SRITableau, get_scheme
 
 __all__ = [
@@ -39,13 +42,14 @@ __all__ = [
     "Statistics", "expectation", "WeakConvergence", "WeakStudy", "weak_convergence",
     "ORDER_TOLERANCE", "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
     "strong_convergence", "studies_table", "verdict",
-    "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "Solver", "Stepper", "TableauPlan", "simulate", "solve", "sri_step",
+    "simulate", "solve",
     "LEVY_AREA_METHODS", "iterated_integrals", "mr_areas", "mr_terms",
     "DexpinvOperator", "LieAlgebra", "abelian", "ad", "bernoulli", "dexp", "dexpinv", "dexpinv_derivative",
     "dexpinv_operator", "gl", "se3", "so", "so3",
     "AffineMaps", "RowMaps",
-    "AUVParameters", "auv_parameters", "auv_sde", "casimirs", "initial_value",
+    "AUVParameters", "auv_casimirs", "auv_initial_value", "auv_parameters", "auv_sde",
     "sphere_sde", "Chapter", "machine", "save_figure", "save_json",
     "LieAlgebraSDE", "ManifoldSDE", "directional_derivative",
+    "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "Solver",
     "EM", "SCHEMES", "SRI2", "SRIW1", "SRITableau", "get_scheme",
 ]

@@ -3,14 +3,14 @@
 One kernel call advances a chunk of paths through a block of steps: for each path and
 step it runs the stages of the SRI tableau (read as data), evaluates the Lie-algebra SDE
 with its Itô correction (or the ambient coefficients of Eq. (1)), and applies the action.
-The arithmetic is that of :func:`srkmk.integrate.sri_step` with
+The arithmetic is that of :func:`srkmk.sri.sri_step` with
 :class:`srkmk.sde.LieAlgebraSDE`, written per path on flat rows:
 
 * an algebra element is a row of length d, a state a row of length D (C order);
 * the action (``act``, ``gen``, ``gen_jvp``), the algebra (``dexpinv``, ``dexpinv_d``, ``dexp``)
   and the maps (``maps``, ``maps_jvp``) are row functions passed to :func:`_advance`, which
   numba specialises for each combination. The built-in combinations have cached entry points
-  (:data:`ENTRY_POINTS`); user row maps go through :func:`advance_rows`, compiled per process.
+  (:data:`ENTRY_POINTS`); user row maps go through :data:`ROW_KERNELS`, compiled per process.
 
 Flags returned per path: :data:`OUTSIDE` (a truncated dexp⁻¹ series was evaluated at |ω| ≥ π),
 :data:`SINGULAR` (a closed-form dexp⁻¹ at |ω| = 2πk); a non-finite state stops the path and
@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from ._jit import inline, jit, literally
+from ._jit import inline, jit
 from ._kernels import (KIND_DEXP, KIND_DEXPINV, ZERO3, get3, outside_radius, put3, rotate,
                        rotation_coefficients, se3_dual_act_row, se3_dual_generator_row, se3_psi_d1_row,
                        se3_psi_row, series, series_derivative, so3_psi_d1_row, so3_psi_row, cross3)

@@ -32,7 +32,7 @@ AVAILABLE = _numba is not None
 # reassociation, once the stage loops were unrolled: 4.4e-16 on 2), so a dask worker with a
 # warm cache and a fresh client would disagree. IEEE costs no measurable speed here.
 _PACKAGE = Path(__file__).resolve().parent
-_KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_kernels.py", "_fused.py")
+_KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_kernels.py", "_path_kernels.py", "_fused.py")
 
 
 def _refresh_cache() -> None:
@@ -110,15 +110,6 @@ def cache_state() -> str:
         return "warm" if any(cache.rglob("*.nbi")) else "cold"
     except OSError:
         return "cold"
-
-
-def _identity(value):
-    return value
-
-
-#: ``literally(x)`` in a kernel makes numba compile one specialisation per value of the
-#: argument x and prune the branches that do not apply; a no-op without numba.
-literally = _numba.literally if AVAILABLE else _identity
 
 
 def is_compiled(fn) -> bool:

@@ -40,11 +40,11 @@ def _kernel_fits(kernel: str, algebra: LieAlgebra, shape: tuple[int, ...]) -> bo
     return kernel == "se3_dual" and algebra is se3 and shape == (6,)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Action:
     """A left Lie algebra action λ(Ω, y) = Λ(exp Ω, y) on a manifold.
 
-    Attributes
+    Parameters
     ----------
     name : str
     algebra : LieAlgebra
@@ -65,6 +65,9 @@ class Action:
     generator: Callable
     generator_jvp: Callable | None = None
     kernel: str | None = None
+
+    def __repr__(self) -> str:
+        return f"Action({self.name!r}, {self.algebra.name}, state_shape={self.state_shape})"
 
     def __post_init__(self):
         if not isinstance(self.name, str):

@@ -31,8 +31,10 @@ import numpy as np
 
 from .brownian import BrownianPaths
 from .convergence import strong_convergence
-from .integrate import Solver, simulate
-from .models.auv import AUVParameters, auv_sde, initial_value
+from .ensemble import expectation
+from .integrate import plan_task, simulate
+from .solver import Solver
+from .models.auv import AUVParameters, auv_sde, auv_initial_value
 from .models.sphere import sphere_sde
 
 SRKMK = {"gEM": Solver("EM"), "gSRK1": Solver("SRI2"), "gSRK1.5": Solver("SRIW1")}
@@ -71,7 +73,7 @@ def numpy_auv(scheme: str, n_paths: int, n_steps: int, T: float = 1.0, seed=0, i
     rng = np.random.default_rng(seed)
     h = T / n_steps
     sh = np.sqrt(h)
-    y = np.tile(initial_value(params), (n_paths, 1))
+    y = np.tile(auv_initial_value(params), (n_paths, 1))
     for n in range(n_steps):
         if increments is None:
             dW = sh * rng.standard_normal((n_paths, 1))
@@ -123,7 +125,7 @@ def numpy_rate(scheme, n_paths, level, repeats=3) -> float:
 
 
 def throughput(n_paths: int, level: int, repeats: int) -> dict:
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     rows = {}
     for label, solver in SRKMK.items():
         ours = srkmk_rate(sde, y0, solver, n_paths, level, repeats=repeats)
@@ -139,7 +141,7 @@ def throughput(n_paths: int, level: int, repeats: int) -> dict:
 
 def two_workers(n_paths: int, level: int, repeats: int) -> None:
     """gSRK1.5 on one worker and on two, in interleaved pairs (this machine's cores are noisy)."""
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     path = BrownianPaths(n_paths, 1, 1.0, 2**level, seed=1)
     runs = [(SRKMK["gSRK1.5"], 2**level)]
     simulate(sde, y0, runs, path, workers=2)  # compile outside the timing
@@ -153,7 +155,7 @@ def two_workers(n_paths: int, level: int, repeats: int) -> None:
 
 
 def linearity(level: int, repeats: int) -> None:
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     per = {}
     for n_paths in (100, 1000, 10000):  # the same steps for all: a path's stream is set up once per run
         rate = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, repeats=repeats)
@@ -178,8 +180,6 @@ def several_noises(n_paths: int, level: int, repeats: int) -> None:
           f"areas {1e9 * (with_areas - without) / (n_paths * 2**level):.0f} ns of "
           f"{1e9 * total / (n_paths * 2**level):.0f} ns per path-step "
           f"({100 * (with_areas - without) / total:.0f}%)")
-    from .integrate import plan_task
-
     task = plan_task(sde, x0, [(Solver("SRI2"), 2**level)], path, workers=1)
     mb = task.chunk_paths * task.block * (3 * 3 + 3 * 3) * 8 / 2**20
     print(f"  one chunk of {task.chunk_paths} paths holds about {mb:.0f} MB of increments "
@@ -189,7 +189,7 @@ def several_noises(n_paths: int, level: int, repeats: int) -> None:
 def figure1() -> None:
     tracemalloc.start()
     start = time.perf_counter()
-    strong_convergence(auv_sde(), initial_value(), 1.0, SRKMK, FIGURE1["levels"], Solver("SRIW1", q=None),
+    strong_convergence(auv_sde(), auv_initial_value(), 1.0, SRKMK, FIGURE1["levels"], Solver("SRIW1", q=None),
                        FIGURE1["ref_level"], n_paths=FIGURE1["n_paths"], seed=2024)
     elapsed = time.perf_counter() - start
     peak = tracemalloc.get_traced_memory()[1] / 2**20
@@ -199,7 +199,7 @@ def figure1() -> None:
 
 def first_solve() -> None:
     code = ("import time; t = time.perf_counter(); import srkmk as sk; "
-            "sk.solve(sk.auv_sde(), sk.initial_value(), 1.0, 2.0**-10, n_paths=100); "
+            "sk.solve(sk.auv_sde(), sk.auv_initial_value(), 1.0, 2.0**-10, n_paths=100); "
             "print(f'{time.perf_counter() - t:.1f}')")
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
@@ -210,9 +210,7 @@ def first_solve() -> None:
 
 
 def work_precision() -> None:
-    from .convergence import fit_order  # noqa: F401  (the study below gives errors per level)
-
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     levels, ref_level, n_paths = list(range(4, 13)), 15, 200
     study = strong_convergence(sde, y0, 1.0, {"gSRK1.5": SRKMK["gSRK1.5"], "SRK1.5": Solver("SRIW1", form="ambient")},
                                levels, Solver("SRIW1", q=None), ref_level, n_paths=n_paths, seed=3)
@@ -236,11 +234,9 @@ def work_precision() -> None:
 def ensemble(n_paths: int = 10**6, level: int = 6) -> None:
     """E[y_T] over ``n_paths`` paths of gSRK1.5: one worker in this process against two workers of a
     dask LocalCluster (processes), each warmed up first."""
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster  # deferred: dask is optional
 
-    from .ensemble import expectation
-
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     runs = [(SRKMK["gSRK1.5"], 2**level)]
 
     def run(paths, **options):

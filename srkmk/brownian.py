@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernels
+from . import _path_kernels
 from . import _validation as check
 from . import levy
 
@@ -112,7 +112,7 @@ class Increments:
         dW = np.empty(coarse)
         I10 = None if self.I10 is None else np.empty(coarse)
         area = None if self.area is None else np.empty(coarse + (m,))
-        _kernels.chen_coarsen(np.ascontiguousarray(self.dW), _given(self.I10, _EMPTY3), _given(self.area, _EMPTY4),
+        _path_kernels.chen_coarsen(np.ascontiguousarray(self.dW), _given(self.I10, _EMPTY3), _given(self.area, _EMPTY4),
                               self.h, factor, dW, _given(I10, _EMPTY3), _given(area, _EMPTY4))
         return Increments._unchecked(self.h * factor, dW, I10, area)
 
@@ -260,7 +260,7 @@ class BrownianPaths:
         """Mrongowius–Rößler areas of ΔW (paths, steps, m) from one stream per path."""
         out = np.empty(dW.shape + (self.n_noise,))
         with np.errstate(over="ignore"):  # the generator's integer arithmetic wraps by design
-            return _kernels.mr_areas_streams(states, np.ascontiguousarray(dW), h, n, levy.tail_scale(n), out)
+            return _path_kernels.mr_areas_streams(states, np.ascontiguousarray(dW), h, n, levy.tail_scale(n), out)
 
     def increments(self, paths: range | None = None, factor: int = 1) -> Increments:
         """All increments of ``paths`` at once, on the grid ``factor`` times coarser than the fine one.

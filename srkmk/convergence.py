@@ -18,7 +18,8 @@ import numpy as np
 
 from . import _validation as check
 from .brownian import BrownianPaths
-from .integrate import Solver, simulate
+from .integrate import simulate
+from .solver import Solver
 from .sde import ManifoldSDE
 
 
@@ -199,7 +200,7 @@ class ConvergenceStudy:
     def plot(self, ax=None, slopes: bool = True):
         """Errors against Δ on log axes, ±1.96 standard errors, and dotted reference slopes
         at each scheme's claimed order; returns the matplotlib Axes."""
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # deferred: matplotlib is heavy and needed only to plot
 
         ax = plt.subplots(figsize=(6.4, 4.4))[1] if ax is None else ax
         for res in self.schemes.values():

@@ -1,30 +1,22 @@
-"""Monte Carlo at scale: chunks of paths on an executor or a dask cluster, and statistics
-reduced on the workers, bit-identical to a serial run.
+"""Expectations at scale: exact statistics of per-path values, reduced on the workers.
 
-* ``executor=`` in :func:`srkmk.simulate`, :func:`expectation` and the convergence studies
-  runs the chunks on a ``concurrent.futures.Executor`` or on a ``dask.distributed.Client``.
-  The problem (SDE, initial value, runs, Brownian path) is shipped once per worker — scattered
-  to a dask cluster, serialised once for a process pool — and planned there once; each task
-  then only names its paths. Chunks are submitted in a bounded window, not all at once.
-* Results are bit-identical for any executor, number of workers, chunking and completion
-  order: every path has its own random stream and is integrated by the same arithmetic, and
-  the statistics are merged exactly (:class:`Statistics`), so the order of merging is irrelevant.
-* Numba kernels are compiled once per worker process and then read from the on-disk cache.
+* :class:`Statistics` holds a count and exact sums (integers), so merging is exact and any
+  grouping or order of merging gives the same mean and variance, correctly rounded.
+* :func:`expectation` runs a planned simulation chunk by chunk (:mod:`srkmk._runner`: in
+  this process, on threads, on a ``concurrent.futures`` executor or a dask cluster) and sends
+  back only the statistics of φ(y_T), bit-identical to a serial run.
 """
 from __future__ import annotations
 
-import os
-import uuid
-from collections import OrderedDict
-from concurrent.futures import FIRST_COMPLETED, Executor, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
-from . import _kernels
+from . import _path_kernels
 from . import _validation as check
-from ._runner import ChunkTask, progress_bar
+from ._runner import run_chunks
+from .integrate import plan_task
 
 # --- exact sums -----------------------------------------------------------------------------------
 
@@ -38,7 +30,7 @@ def _exact_sums(x: np.ndarray) -> list[int]:
     x = np.ascontiguousarray(x, dtype=float)
     high = np.zeros((x.shape[1], _BUCKETS), dtype=np.int64)
     low = np.zeros_like(high)
-    _kernels.exact_accumulate(x, high, low)
+    _path_kernels.exact_accumulate(x, high, low)
     sums = []
     for h, l in zip(high, low):
         used = np.flatnonzero(h | l)
@@ -88,7 +80,7 @@ class Statistics:
 
     def __add__(self, other: Statistics) -> Statistics:
         if not isinstance(other, Statistics) or other.shape != self.shape:
-            raise ValueError(f"can only merge Statistics of the same shape {self.shape}, got {other!r}.")
+            raise ValueError(f"can only merge Statistics of the same shape {self.shape}, got {other.shape if isinstance(other, Statistics) else type(other).__name__}.")
         return Statistics(self.count + other.count, self.shape,
                           tuple(a + b for a, b in zip(self.sums, other.sums)),
                           tuple(a + b for a, b in zip(self.squares, other.squares)))
@@ -116,123 +108,6 @@ class Statistics:
         return z * np.sqrt(self.variance / self.count)
 
 
-# --- running chunks on executors ------------------------------------------------------------------
-
-@dataclass(frozen=True, eq=False)
-class Recipe:
-    """What a worker needs to plan a simulation itself: shipped once, planned once per worker."""
-
-    token: str
-    sde: object
-    y0: np.ndarray
-    runs: list
-    brownian: object
-    chunk_paths: int
-    save_trajectory: bool
-    reduce: object
-
-    def task(self) -> ChunkTask:
-        from .integrate import plan_task
-
-        return plan_task(self.sde, self.y0, self.runs, self.brownian, chunk_paths=self.chunk_paths,
-                         save_trajectory=self.save_trajectory, reduce=self.reduce)
-
-
-_PLANNED: OrderedDict = OrderedDict()  # this process's planned tasks, by recipe token
-
-
-def _planned(recipe: Recipe) -> ChunkTask:
-    task = _PLANNED.get(recipe.token)
-    if task is None:
-        task = _PLANNED[recipe.token] = recipe.task()
-        while len(_PLANNED) > 4:
-            _PLANNED.popitem(last=False)
-    return task
-
-
-def run_recipe(recipe: Recipe, start: int, stop: int):
-    """Run the chunk ``range(start, stop)`` of a recipe (the function every remote task calls)."""
-    return _planned(recipe).run(range(start, stop))
-
-
-def _run_blob(blob: bytes, token: str, start: int, stop: int):
-    task = _PLANNED.get(token)
-    if task is None:
-        import cloudpickle
-
-        task = _planned(cloudpickle.loads(blob))
-    return task.run(range(start, stop))
-
-
-def _is_dask_client(executor) -> bool:
-    return type(executor).__module__.split(".")[0] == "distributed" and hasattr(executor, "scatter")
-
-
-def executor_workers(executor) -> int:
-    """The number of workers (threads) of an executor or dask client."""
-    if _is_dask_client(executor):
-        return max(1, sum(executor.nthreads().values()))
-    return max(1, getattr(executor, "_max_workers", os.cpu_count() or 1))
-
-
-def run_on_executor(task: ChunkTask, chunks: list[range], executor, progress):
-    """Yield ``(paths, result)`` for every chunk in order, computed on ``executor``."""
-    if isinstance(executor, ThreadPoolExecutor):
-        submit = lambda paths: executor.submit(task.run, paths)  # noqa: E731  (no pickling for threads)
-        yield from _windowed(submit, chunks, executor_workers(executor), progress, wait_first=wait)
-        return
-    recipe = Recipe(uuid.uuid4().hex, task.steppers[0].sde, task.y0, [(s.solver, task.brownian.n_steps // f)
-                    for s, f in zip(task.steppers, task.factors)], task.brownian, task.chunk_paths,
-                    task.save_trajectory, task.reduce)
-    if _is_dask_client(executor):
-        from distributed import wait as dask_wait
-
-        shipped = executor.scatter(recipe, broadcast=True, hash=False)
-
-        def submit(paths):
-            return executor.submit(run_recipe, shipped, paths.start, paths.stop, pure=False)
-
-        yield from _windowed(submit, chunks, executor_workers(executor), progress, wait_first=dask_wait)
-        return
-    if not isinstance(executor, Executor):
-        raise TypeError(
-            f"`executor` must be a concurrent.futures.Executor or a dask.distributed.Client, "
-            f"got {type(executor).__name__}."
-        )
-    import cloudpickle
-
-    blob = cloudpickle.dumps(recipe)
-
-    def submit(paths):
-        return executor.submit(_run_blob, blob, recipe.token, paths.start, paths.stop)
-
-    yield from _windowed(submit, chunks, executor_workers(executor), progress, wait_first=wait)
-
-
-def _windowed(submit, chunks, workers, progress, wait_first):
-    """Keep at most 4 × workers chunks in flight; yield finished ones in chunk order."""
-    bar = progress_bar(progress, len(chunks), unit="chunk")
-    pending, finished, next_index = {}, {}, 0
-
-    def collect():
-        for future in wait_first(list(pending), return_when=FIRST_COMPLETED).done:
-            finished[pending.pop(future)] = future.result()
-            bar.update(1)
-
-    try:
-        for index, paths in enumerate(chunks):
-            pending[submit(paths)] = index
-            while len(pending) >= 4 * workers or (index == len(chunks) - 1 and pending):
-                collect()
-                while next_index in finished:
-                    yield chunks[next_index], finished.pop(next_index)
-                    next_index += 1
-    finally:
-        bar.close()
-        for future in pending:
-            future.cancel()
-
-
 # --- expectations ---------------------------------------------------------------------------------
 
 def functional_values(phi, y: np.ndarray, where: str) -> np.ndarray:
@@ -251,7 +126,7 @@ def functional_values(phi, y: np.ndarray, where: str) -> np.ndarray:
 def check_functional(phi, task) -> tuple[int, ...]:
     """Check ``phi`` at the first initial states of ``task``; return the shape of one value."""
     if not callable(phi):
-        raise TypeError(f"`phi` must be a callable (paths, *state_shape) -> (paths, ...), got {phi!r}.")
+        raise TypeError(f"`phi` must be a callable (paths, *state_shape) -> (paths, ...), got {type(phi).__name__}.")
     return functional_values(phi, task.initial_states(range(min(4, task.brownian.n_paths))), "y0").shape[1:]
 
 
@@ -288,9 +163,6 @@ def expectation(sde, y0, runs, brownian, phi, *, chunk_paths=None, workers=None,
     list of Statistics
         One per run: ``mean``, ``variance``, ``half_width()``.
     """
-    from .integrate import plan_task
-    from ._runner import run_chunks
-
     task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers, executor=executor,
                      reduce=_Reduce(phi))
     check_functional(phi, task)
@@ -298,12 +170,3 @@ def expectation(sde, y0, runs, brownian, phi, *, chunk_paths=None, workers=None,
     for _, chunk in run_chunks(task, workers=workers, executor=executor, progress=progress):
         total = chunk if total is None else [a + b for a, b in zip(total, chunk)]
     return total
-
-
-def default_chunk(runs, brownian, executor, seconds: float = 0.5, per_path_step: float = 1e-6) -> int:
-    """Paths per chunk for an executor: about ``seconds`` of work at ``per_path_step`` seconds
-    per path-step, between 64 and 50 000, and at least two chunks per worker."""
-    steps = sum(int(n) for _, n in runs)
-    by_time = int(seconds / (steps * per_path_step))
-    by_workers = -(-brownian.n_paths // (2 * executor_workers(executor)))
-    return max(64, min(50_000, by_time, by_workers))

@@ -31,10 +31,11 @@ as ζ (m × n), η (m × n), Ψ (m), G (m(m−1)/2, upper triangle row by row); 
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
-from . import _kernels
+from . import _path_kernels
 from . import _validation as check
 
 #: Ways to obtain the Lévy areas on every grid of a Brownian path.
@@ -64,9 +65,11 @@ def mr_normals(m: int, n: int) -> int:
     return 2 * m * n + m + m * (m - 1) // 2
 
 
+@lru_cache(maxsize=None)
 def tail_scale(n: int) -> float:
-    # a_n = √(2 ψ'(n + 1)), ψ' the trigamma function: Σ_{r>n} 1/r² = ψ'(n + 1)
-    from scipy.special import polygamma  # imported on use: scipy costs 0.3 s of `import srkmk`
+    # a_n = √(2 ψ'(n + 1)), ψ' the trigamma function: Σ_{r>n} 1/r² = ψ'(n + 1); cached, since
+    # every block of every chunk asks for the same few n
+    from scipy.special import polygamma  # deferred: scipy costs 0.3 s of `import srkmk`
 
     return math.sqrt(2.0 * float(polygamma(1, n + 1)))
 
@@ -122,7 +125,7 @@ def mr_areas(xi: np.ndarray, normals: np.ndarray, n: int, h: float) -> np.ndarra
     lead = xi.shape[:-1]
     rows = np.ascontiguousarray(xi).reshape(-1, m)
     draws = np.ascontiguousarray(normals).reshape(rows.shape[0], -1)
-    return _kernels.mr_areas(rows, draws, n, h, tail_scale(n)).reshape(lead + (m, m))
+    return _path_kernels.mr_areas(rows, draws, n, h, tail_scale(n)).reshape(lead + (m, m))
 
 
 def iterated_integrals(dW: np.ndarray, area: np.ndarray | None, h: float) -> np.ndarray:

@@ -54,9 +54,6 @@ __all__ = [
     "so",
     "gl",
     "abelian",
-    "hat3",
-    "vee3",
-    "cross",
     "ad",
     "bernoulli",
     "dexp",
@@ -67,7 +64,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class LieAlgebra:
     """A matrix Lie algebra with its vector-form operations.
 
@@ -116,6 +113,9 @@ class LieAlgebra:
     dexp_closed: Callable | None = None
     ad_series: Callable | None = None
     ad_series_derivative: Callable | None = None
+
+    def __repr__(self) -> str:
+        return f"LieAlgebra({self.name!r}, dim={self.dim})"
 
 
 # ----------------------------------------------------------------------------

@@ -7,11 +7,15 @@ from __future__ import annotations
 
 import json
 import os
+import platform
+import time
+
+from . import _jit
 
 
-def _target(directory, name) -> str:
+def _target(directory, name, argument: str = "directory") -> str:
     if not isinstance(directory, (str, os.PathLike)):
-        raise TypeError(f"`directory` must be a path (str or os.PathLike), got {directory!r}.")
+        raise TypeError(f"`{argument}` must be a path (str or os.PathLike), got {type(directory).__name__}.")
     if not isinstance(name, str) or not name or os.sep in name or name in (".", ".."):
         raise ValueError(f"`name` must be a file name without extension or directory, e.g. 'figure1'; got {name!r}.")
     os.makedirs(directory, exist_ok=True)
@@ -56,11 +60,9 @@ class Chapter:
     """
 
     def __init__(self, name: str, output_dir, title: str = ""):
-        import time
-
         if not isinstance(name, str) or not name:
             raise ValueError(f"`name` must be the chapter's notebook name, e.g. '07_weak_convergence'; got {name!r}.")
-        _target(output_dir, "claims")  # checks the folder and makes it
+        _target(output_dir, "claims", "output_dir")  # checks the folder and makes it
         self.name, self.title, self.output_dir = name, title, output_dir
         self.claims: list[dict] = []
         self._start = time.perf_counter()
@@ -103,8 +105,6 @@ class Chapter:
 
     def finish(self) -> dict:
         """Write ``claims.json`` and ``cost.json``; return the cost record."""
-        import time
-
         save_json(self.output_dir, "claims", {"chapter": self.name, "title": self.title, "claims": self.claims})
         cost = {"chapter": self.name, "wall_seconds": time.perf_counter() - self._start,
                 **{k: v for k, v in machine().items() if k != "numba_cache"}, "numba_cache": self._cache}
@@ -115,10 +115,6 @@ class Chapter:
 def machine() -> dict:
     """The machine as read now: ``cpu`` (model name), ``cores`` (usable), ``load`` (1, 5 and 15
     minute averages, or None) and ``numba_cache`` (``"cold"``, ``"warm"`` or ``"disabled"``)."""
-    import platform
-
-    from . import _jit
-
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as fh:

@@ -76,11 +76,11 @@ def _check_output(name: str, value, expected: tuple[int, ...], what: str) -> Non
         raise ValueError(f"`{name}` returned NaN or inf at the initial state; check the map and y0.")
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class ManifoldSDE:
     """An Itô SDE (1) on a manifold, defined by an action and maps f_i : M → g.
 
-    Attributes
+    Parameters
     ----------
     action : Action
     f0 : callable ``(paths, *state_shape) -> (paths, d)``
@@ -100,6 +100,10 @@ class ManifoldSDE:
     f_jvp: tuple[Callable, ...] | None = None
     compiled: AffineMaps | RowMaps | None = None
 
+    def __repr__(self) -> str:
+        maps = {AffineMaps: "affine maps", RowMaps: "compiled row maps"}.get(type(self.compiled), "numpy maps")
+        return f"ManifoldSDE({self.action.name}, m = {self.n_noise}, {maps})"
+
     def __post_init__(self):
         if not isinstance(self.action, Action):
             raise TypeError(
@@ -111,7 +115,7 @@ class ManifoldSDE:
         if (callable(self.f) or not isinstance(self.f, Sequence) or len(self.f) == 0
                 or not all(callable(fi) for fi in self.f)):
             raise TypeError(
-                f"`f` must be a non-empty sequence of callables f_1..f_m, got {self.f!r}; "
+                f"`f` must be a non-empty sequence of callables f_1..f_m, got {type(self.f).__name__}; "
                 "for one noise pass f=(f1,)."
             )
         object.__setattr__(self, "f", tuple(self.f))
@@ -120,7 +124,7 @@ class ManifoldSDE:
                     or not all(callable(j) for j in self.f_jvp)):
                 raise TypeError(
                     f"`f_jvp` must hold one Jacobian-vector product per diffusion map ({len(self.f)}), "
-                    f"got {self.f_jvp!r}; pass None to use finite differences."
+                    f"got {type(self.f_jvp).__name__}; pass None to use finite differences."
                 )
             object.__setattr__(self, "f_jvp", tuple(self.f_jvp))
         if self.compiled is not None:

@@ -46,11 +46,11 @@ def _matrix(s: int, entries: dict[tuple[int, int], Fr]) -> np.ndarray:
 _COEFFICIENTS = ("A0", "A1", "B0", "B1", "alpha", "beta1", "beta2", "beta3", "beta4")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class SRITableau:
     """The coefficients of an explicit SRI scheme (Rößler 2010).
 
-    Attributes
+    Parameters
     ----------
     name : str
         Short name used by :func:`get_scheme`.
@@ -120,6 +120,10 @@ class SRITableau:
     @property
     def stages(self) -> int:
         return len(self.alpha)
+
+    def __repr__(self) -> str:
+        return (f"SRITableau({self.name!r}, strong order {self.strong_order:g}, {self.noise} noise, "
+                f"{self.stages} stages)")
 
     @property
     def needs_I10(self) -> bool:

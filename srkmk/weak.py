@@ -27,8 +27,10 @@ from ._runner import run_chunks
 from .brownian import BrownianPaths
 from .convergence import _levels, _log_axes, fit_order, slopes, verdict
 from .ensemble import Statistics, check_functional, functional_values
-from .integrate import Solver, plan_task
+from .integrate import plan_task
+from .maps import AffineMaps
 from .sde import ManifoldSDE
+from .solver import Solver, Stepper
 
 #: A level counts as resolved when its error is at least this many half-widths.
 RESOLUTION = 2.0
@@ -98,7 +100,7 @@ class WeakStudy:
 
     def plot(self, ax=None):
         """Errors with 95% half-widths on log axes; unresolved levels hollow; dotted claimed slopes."""
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # deferred: matplotlib is heavy and needed only to plot
 
         ax = plt.subplots(figsize=(6.4, 4.4))[1] if ax is None else ax
         for res in self.schemes.values():
@@ -283,8 +285,6 @@ def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int
     -------
     ndarray, shape (n, n)
     """
-    from .maps import AffineMaps
-
     check.instance("sde", sde, ManifoldSDE, "ManifoldSDE.affine(left_multiplication(so3), zeros((2, 3, 9)), c)")
     check.instance("solver", solver, Solver, "Solver('SRIW1')")
     maps = sde.compiled
@@ -308,8 +308,6 @@ def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int
     dW = np.sqrt(h) * z1[:, None]
     I10 = 0.5 * h * (dW + np.sqrt(h) * z2[:, None] / np.sqrt(3.0))
     base = np.broadcast_to(np.eye(sde.state_shape[0]), (len(weights),) + sde.state_shape)
-    from .integrate import Stepper
-
     step = Stepper(solver, sde).step(np.ascontiguousarray(base), h, dW, I10)  # exp(Ω_1) for every node
     M = np.einsum("p,pij->ij", weights, step)
     return np.linalg.matrix_power(M, n_steps) @ y0

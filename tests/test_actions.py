@@ -218,8 +218,8 @@ def test_se3_dual_casimirs_after_many_steps():
     action = se3_dual()
     y0 = rng.standard_normal((PATHS, 6))
     y = _random_walk(action, y0, rng, N_STEPS)
-    c1_0, c2_0 = srkmk.casimirs(y0)
-    c1, c2 = srkmk.casimirs(y)
+    c1_0, c2_0 = srkmk.auv_casimirs(y0)
+    c1, c2 = srkmk.auv_casimirs(y)
     pi_norm, p_norm = np.linalg.norm(y[:, :3], axis=1), np.linalg.norm(y[:, 3:], axis=1)
     # π random-walks to |π| ~ 10-50 under the translations, so π·p is computed with
     # cancellation; its rounding error scales with |π||p| (the dot product's condition),

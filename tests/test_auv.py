@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import srkmk
-from srkmk import BrownianPaths, Solver, auv_sde, casimirs, initial_value, simulate, strong_convergence
+from srkmk import BrownianPaths, Solver, auv_sde, auv_casimirs, auv_initial_value, simulate, strong_convergence
 
 T = 1.0
 SCHEMES = ["EM", "SRI2", "SRIW1"]
@@ -29,17 +29,17 @@ def sde():
 @pytest.fixture(scope="module")
 def casimir_runs(sde):
     runs = [(Solver("SRI2"), 2**10), (Solver("SRI2", form="ambient"), 2**10)]
-    g, a = simulate(sde, initial_value(), runs, BrownianPaths(1, 1, T, 2**10, seed=2024), save_trajectory=True)
+    g, a = simulate(sde, auv_initial_value(), runs, BrownianPaths(1, 1, T, 2**10, seed=2024), save_trajectory=True)
     return g, a
 
 
 def _casimir_drift(traj):
-    c1, c2 = casimirs(traj)
+    c1, c2 = auv_casimirs(traj)
     return np.abs(c1 - c1[0]).max(), np.abs(c2 - c2[0]).max()
 
 
 def test_casimirs_initial_values():
-    c1, c2 = casimirs(initial_value())
+    c1, c2 = auv_casimirs(auv_initial_value())
     assert abs(c1 - 2.0) < 1e-15 and abs(c2 - 4.0) < 1e-15
 
 
@@ -69,13 +69,13 @@ def test_ambient_srk1_drifts_off_casimirs(casimir_runs):
 
 def test_all_solvers_run_and_are_finite(sde):
     solvers = [Solver(s, form=f) for s in SCHEMES for f in ("srkmk", "ambient")]
-    outs = simulate(sde, initial_value(), [(s, 2**6) for s in solvers], BrownianPaths(4, 1, T, 2**6, seed=5))
+    outs = simulate(sde, auv_initial_value(), [(s, 2**6) for s in solvers], BrownianPaths(4, 1, T, 2**6, seed=5))
     for solver, y in zip(solvers, outs):
         assert y.shape == (4, 6), solver.label
         assert np.all(np.isfinite(y)), solver.label
         if solver.form == "srkmk":
             # on M by construction: the Casimir level sets C_1 = 2, C_2 = 4 (rounding only)
-            c1, c2 = casimirs(y)
+            c1, c2 = auv_casimirs(y)
             assert np.abs(c1 - 2).max() < 1e-12 and np.abs(c2 - 4).max() < 1e-12, solver.label
     # (No accuracy bound on the ambient forms at this h: measured, ambient SRK1 is
     # unstable at h = 2^-4, error ~1e30 or NaN on some of 100 paths, and still ~2 at 2^-6.)
@@ -126,7 +126,7 @@ def study(sde):
         # library warns that the truncated dexp⁻¹ series is outside its radius; expected here.
         warnings.filterwarnings("ignore", message=".*convergence radius", category=RuntimeWarning)
         result = strong_convergence(
-            sde, initial_value(), T, SOLVERS, LEVELS, REFERENCE, REF_LEVEL, n_paths=N_PATHS, seed=0
+            sde, auv_initial_value(), T, SOLVERS, LEVELS, REFERENCE, REF_LEVEL, n_paths=N_PATHS, seed=0
         )
     _report(result, "AUV strong convergence")
     return result
@@ -204,7 +204,7 @@ def test_convergence_orders_many_paths(sde):
         "gSRK1.5 exact": Solver("SRIW1", q=None),
     }
     study = strong_convergence(
-        sde, initial_value(), T, solvers, list(range(4, 12)), REFERENCE, 14, n_paths=500, seed=1
+        sde, auv_initial_value(), T, solvers, list(range(4, 12)), REFERENCE, 14, n_paths=500, seed=1
     )
     _report(study, "AUV strong convergence (slow)")
     s = study.schemes

@@ -29,6 +29,8 @@ import pytest
 import srkmk as sk
 from srkmk.convergence import verdict
 from srkmk.weak import quadrature_mean
+from srkmk.solver import Stepper
+from srkmk.sri import sri_step
 
 PACKAGE = Path(sk.__file__).resolve().parent
 
@@ -109,7 +111,7 @@ SDE2 = affine_sde(SO3, m=2)
 PATHS = sk.BrownianPaths(4, 1, 1.0, 8, seed=1)
 PATHS2 = sk.BrownianPaths(4, 2, 1.0, 8, seed=1)
 INC = PATHS.increments()
-STEPPER = sk.Stepper(sk.Solver("SRIW1"), SDE)
+STEPPER = Stepper(sk.Solver("SRIW1"), SDE)
 STATS = sk.Statistics.of(np.arange(6.0).reshape(3, 2))
 STUDY = sk.strong_convergence(SDE, np.eye(3), 1.0, {"gEM": sk.Solver("EM")}, [1, 2], sk.Solver("SRIW1"), 4,
                               n_paths=4, n_bootstrap=100)
@@ -217,8 +219,12 @@ ENTRIES = [
     Entry("Solver", sk.Solver, {"scheme": "SRI2", "form": "srkmk", "q": 1, "ito_correction": True},
           {"scheme": name_choice(), "form": name_choice(), "q": nonnegative_int(optional=True),
            "ito_correction": flag()}),
-    Entry("Stepper", sk.Stepper, {"solver": sk.Solver("SRI2"), "sde": SDE},
+    Entry("Stepper", Stepper, {"solver": sk.Solver("SRI2"), "sde": SDE},
           {"solver": instance(), "sde": instance()}),
+    Entry("Solver.step", sk.Solver("SRIW1").step, {"sde": SDE, "y": np.tile(np.eye(3), (4, 1, 1)), "h": 0.125,
+                                                  "dW": INC.dW[:, 0], "I10": INC.I10[:, 0], "I": None},
+          {"sde": instance(), "y": real_array(np.tile(np.eye(3), (4, 1, 1))), "h": positive_real(),
+           "dW": real_array(INC.dW[:, 0]), "I10": real_array(INC.I10[:, 0])}),
     Entry("Stepper.step", STEPPER.step, {"y": np.tile(np.eye(3), (4, 1, 1)), "h": 0.125,
                                          "dW": INC.dW[:, 0], "I10": INC.I10[:, 0], "I": None},
           {"y": real_array(np.tile(np.eye(3), (4, 1, 1))), "h": positive_real(),
@@ -229,7 +235,7 @@ ENTRIES = [
            "inc": instance() + [("no I10", sk.Increments(INC.h, INC.dW)),
                                 ("two noises", sk.Increments(INC.h, np.zeros((4, 8, 2)), np.zeros((4, 8, 2))))],
            "trajectory": instance(optional=True) + [("wrong shape", np.zeros((8, 4, 3)))]}),
-    Entry("sri_step", sk.sri_step,
+    Entry("sri_step", sri_step,
           {"scheme": "SRI2", "drift": lambda x: -x, "diffusion": lambda x: x[..., None], "x": np.ones((4, 1)),
            "h": 0.1, "dW": np.zeros((4, 1)), "I10": None, "I": None},
           {"scheme": name_choice(), "drift": a_callable(), "diffusion": a_callable(),
@@ -340,6 +346,14 @@ ENTRIES = [
     Entry("save_json", sk.save_json, {"directory": OUTPUTS, "name": "record", "data": {"a": 1}},
           {"directory": [("number", 3), ("None", None)], "name": [("empty", ""), ("path", "a/b"), ("number", 3)],
            "data": [("array", np.ones(2)), ("nan", {"a": math.nan}), ("object", object())]}),
+    Entry("Chapter", sk.Chapter, {"name": "99_bad_input", "output_dir": OUTPUTS, "title": ""},
+          {"name": [("empty", ""), ("number", 3), ("None", None)], "output_dir": [("number", 3), ("None", None)]}),
+    Entry("Chapter.claim", sk.Chapter("99_bad_input", OUTPUTS).claim,
+          {"claim": "order", "setup": "(A)", "verdict": "reproduces", "paper": 1.0, "measured": 1.0, "lo": 0.9,
+           "hi": 1.1, "rule": "claim"},
+          {"claim": [("empty", ""), ("number", 3)], "setup": [("empty", ""), ("None", None)],
+           "verdict": [("empty", ""), ("None", None)], "measured": [("nan", math.nan), ("inf", math.inf)],
+           "lo": [("nan", math.nan)], "rule": [("empty", ""), ("number", 1)]}),
     Entry("save_figure", sk.save_figure, {"fig": FIGURE, "directory": OUTPUTS, "name": "figure", "data": {}},
           {"fig": instance(), "directory": [("number", 3)], "name": [("empty", ""), ("path", "a/b")],
            "data": [("nan", [math.nan])]}),
@@ -351,10 +365,10 @@ ENTRIES = [
     Entry("AUVParameters", sk.AUVParameters, {},
           {"inertia": instance() + [("one row", ((3.0, 1.0, 2.0),)), ("zero inertia", ((0, 1, 2), (1, 1, 1)))],
            "mass": instance() + [("negative mass", ((-20.0, 55.0, 101.0), (55.0, 78.0, 120.0)))],
-           "y0": real_array(sk.initial_value())}),
+           "y0": real_array(sk.auv_initial_value())}),
     Entry("auv_sde", sk.auv_sde, {"params": None}, {"params": instance(optional=True)}),
-    Entry("initial_value", sk.initial_value, {"params": None}, {"params": instance(optional=True)}),
-    Entry("casimirs", sk.casimirs, {"y": np.ones((2, 6))}, {"y": real_array(np.ones((2, 6)))}),
+    Entry("auv_initial_value", sk.auv_initial_value, {"params": None}, {"params": instance(optional=True)}),
+    Entry("auv_casimirs", sk.auv_casimirs, {"y": np.ones((2, 6))}, {"y": real_array(np.ones((2, 6)))}),
     Entry("sphere_sde", sk.sphere_sde, {"kappa": 1.0, "sigma": 0.5, "axis": (0.0, 0.0, 1.0)},
           {"kappa": [("nan", math.nan), ("inf", math.inf), ("string", "1"), ("None", None), ("negative", -1.0)],
            "sigma": positive_real(), "axis": real_array(np.array([0.0, 0.0, 1.0])) + [("zero", np.zeros(3))]}),
@@ -443,10 +457,11 @@ def test_every_valid_call_passes():
 def test_every_public_callable_is_in_the_battery():
     covered = {entry.name.split(".")[0] for entry in ENTRIES}
     exempt = {"LieAlgebra", "DexpinvOperator", "LieAlgebraSDE", "TableauPlan", "SchemeConvergence",
-              "ConvergenceStudy", "WeakConvergence", "WeakStudy", "rotation", "se3_dual"}
+              "ConvergenceStudy", "WeakConvergence", "WeakStudy", "rotation", "se3_dual",
+              "machine"}  # machine() takes no arguments
     public = {name for name in sk.__all__ if callable(getattr(sk, name)) and not isinstance(getattr(sk, name), type)
-              or name in {"Action", "AffineMaps", "RowMaps", "ManifoldSDE", "Solver", "Stepper", "BrownianPaths",
-                          "Increments", "Statistics", "AUVParameters"}}
+              or name in {"Action", "AffineMaps", "RowMaps", "ManifoldSDE", "Solver", "BrownianPaths",
+                          "Increments", "Statistics", "AUVParameters", "Chapter"}}
     assert public - exempt <= covered, sorted(public - exempt - covered)
 
 

@@ -14,7 +14,7 @@ def test_numpy_baseline_is_the_same_scheme(scheme):
     path = sk.BrownianPaths(n_paths, 1, 1.0, n_steps, seed=4)
     inc = path.increments()
     ours = numpy_auv(scheme, n_paths, n_steps, increments=(inc.dW[:, :, 0].T, inc.I10[:, :, 0].T))
-    (theirs,) = sk.simulate(sk.auv_sde(), sk.initial_value(), [(sk.Solver(scheme, form="ambient"), n_steps)], path)
+    (theirs,) = sk.simulate(sk.auv_sde(), sk.auv_initial_value(), [(sk.Solver(scheme, form="ambient"), n_steps)], path)
     # same formulas in a different order of operations, over 128 steps of the AUV
     np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-11)
-    assert np.abs(theirs - sk.initial_value()).max() > 0.1
+    assert np.abs(theirs - sk.auv_initial_value()).max() > 0.1

@@ -299,7 +299,7 @@ def test_brownian_constructor_validation(kwargs, name):
 # --------------------------------------------------------------------------- simulate / solve chunks
 @pytest.fixture(scope="module")
 def auv():
-    return srkmk.auv_sde(), srkmk.initial_value()
+    return srkmk.auv_sde(), srkmk.auv_initial_value()
 
 
 @pytest.mark.parametrize("solver", [Solver("SRIW1"), Solver("SRIW1", form="ambient")], ids=["srkmk", "ambient"])

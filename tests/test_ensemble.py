@@ -72,7 +72,7 @@ def client():
 
 @pytest.fixture(scope="module")
 def problem():
-    sde, y0 = sk.auv_sde(), sk.initial_value()
+    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
     path = sk.BrownianPaths(1200, 1, 1.0, 2**6, seed=11)
     runs = [(sk.Solver("SRIW1"), 2**6), (sk.Solver("EM"), 2**4)]
     return sde, y0, runs, path, sk.simulate(sde, y0, runs, path, workers=1)
@@ -146,7 +146,7 @@ def test_a_failing_user_map_raises_on_the_client_with_its_message(client):
 
     sde = sk.ManifoldSDE(base.action, f0, base.f, base.f_jvp)
     with pytest.raises(ZeroDivisionError, match="the user's map failed"):
-        sk.simulate(sde, sk.initial_value(), [(sk.Solver("SRI2"), 8)], sk.BrownianPaths(8, 1, 1.0, 8),
+        sk.simulate(sde, sk.auv_initial_value(), [(sk.Solver("SRI2"), 8)], sk.BrownianPaths(8, 1, 1.0, 8),
                     executor=client, chunk_paths=4)
 
 

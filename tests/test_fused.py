@@ -55,8 +55,8 @@ def _rn_affine(m, seed=1):
 
 
 MANIFOLDS = {
-    "AUV on se(3)*": lambda: (sk.auv_sde(), sk.initial_value()),
-    "AUV m=2": lambda: (sk.auv_sde(sk.auv_parameters(2)), sk.initial_value()),
+    "AUV on se(3)*": lambda: (sk.auv_sde(), sk.auv_initial_value()),
+    "AUV m=2": lambda: (sk.auv_sde(sk.auv_parameters(2)), sk.auv_initial_value()),
     "S^2 m=3": lambda: (sk.sphere_sde(1.0, 0.8), np.array([0.6, 0.0, 0.8])),
     "SO(3) m=1": lambda: _so3_affine(1),
     "SO(3) m=3": lambda: _so3_affine(3),
@@ -144,7 +144,7 @@ def test_nonfinite_states_raise_with_step_and_paths():
 
 
 def test_series_outside_radius_warns_and_closed_form_at_2pi_raises():
-    sde, y0 = sk.auv_sde(), sk.initial_value()
+    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
     with pytest.warns(RuntimeWarning, match="outside its convergence radius"):
         sk.solve(sde, y0, 4.0, 2.0, sk.Solver("SRIW1", q=2), n_paths=8, seed=0)
     # a constant generator of length 2π: the first stage of gSRK1 sits at |ω| = 2π
@@ -165,13 +165,13 @@ def test_no_jit_fallback_runs_and_agrees(tmp_path):
         import numpy as np, srkmk as sk
         from srkmk import _jit
         assert not _jit.AVAILABLE
-        y = sk.solve(sk.auv_sde(), sk.initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
+        y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
         z = sk.solve(sk.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
         np.save(r"{out}", np.concatenate([y.ravel(), z.ravel()]))
     """).format(out=tmp_path / "nojit.npy")
     env = dict(os.environ, SRKMK_DISABLE_JIT="1")
     subprocess.run([sys.executable, "-c", script], check=True, env=env, timeout=600)
-    y = sk.solve(sk.auv_sde(), sk.initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
+    y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
     z = sk.solve(sk.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
     np.testing.assert_allclose(np.load(tmp_path / "nojit.npy"), np.concatenate([y.ravel(), z.ravel()]),
                                rtol=0, atol=1e-13)

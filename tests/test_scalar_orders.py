@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import srkmk
-from srkmk import EM, SRI2, SRIW1, BrownianPaths, Solver, bootstrap_orders, fit_order, solve, sri_step
+from srkmk import EM, SRI2, SRIW1, BrownianPaths, Solver, bootstrap_orders, fit_order, solve
+from srkmk.sri import sri_step
 
 A = 1.0
 X0 = 0.5
@@ -172,7 +173,7 @@ def test_strong_order_slow(tableau, order):
 # --------------------------------------------------------------------------- Solver and solve (bad input: test_bad_input.py)
 @pytest.fixture(scope="module")
 def auv():
-    return srkmk.auv_sde(), srkmk.initial_value()
+    return srkmk.auv_sde(), srkmk.auv_initial_value()
 
 
 def test_solver_accepts_valid_q():
@@ -210,18 +211,18 @@ def two_noise_sde():
 
 @pytest.mark.parametrize("form", ["srkmk", "ambient"])
 def test_sriw1_rejects_two_noises(two_noise_sde, form):
-    y0 = srkmk.initial_value()
+    y0 = srkmk.auv_initial_value()
     with pytest.raises(ValueError, match=r"scheme 'SRIW1'.*scalar noise.*I_\(k,0\).*Use 'SRI2'"):
         solve(two_noise_sde, y0, 0.25, 2**-4, Solver("SRIW1", form=form), n_paths=2)
 
 
 @pytest.mark.parametrize("scheme", ["EM", "SRI2"])
 def test_general_schemes_run_with_two_noises(two_noise_sde, scheme):
-    y0 = srkmk.initial_value()
+    y0 = srkmk.auv_initial_value()
     out = solve(two_noise_sde, y0, 0.25, 2**-4, Solver(scheme), n_paths=3, seed=0)
     assert out.shape == (3, 6) and np.isfinite(out).all()
     # SRKMK keeps the Casimirs to rounding, also with two noises.
-    c1, c2 = srkmk.casimirs(out)
+    c1, c2 = srkmk.auv_casimirs(out)
     # 1e-12: 4 steps of group actions on O(1) states; exact invariance up to rounding.
     np.testing.assert_allclose(c1, 2.0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(c2, 4.0, rtol=0, atol=1e-12)

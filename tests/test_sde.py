@@ -8,7 +8,7 @@ from srkmk import (
     ManifoldSDE,
     auv_sde,
     directional_derivative,
-    initial_value,
+    auv_initial_value,
     left_multiplication,
     se3_dual,
     so3,
@@ -122,7 +122,7 @@ def auv():
 
 def _states(seed=0, paths=8):
     rng = np.random.default_rng(seed)
-    return np.vstack([initial_value()[None], rng.standard_normal((paths - 1, 6))])
+    return np.vstack([auv_initial_value()[None], rng.standard_normal((paths - 1, 6))])
 
 
 def test_vector_fields_are_kirchhoff(auv):

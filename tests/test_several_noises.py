@@ -99,9 +99,9 @@ def test_invariants_to_rounding_with_three_noises():
                     save_trajectory=True)[0]
     assert np.abs(np.swapaxes(Y, -1, -2) @ Y - np.eye(3)).max() <= 1e-12
     assert np.abs(np.linalg.det(Y) - 1.0).max() <= 1e-12
-    auv = sk.simulate(sk.auv_sde(sk.auv_parameters(3)), sk.initial_value(), [(sk.Solver("SRI2"), n_steps)],
+    auv = sk.simulate(sk.auv_sde(sk.auv_parameters(3)), sk.auv_initial_value(), [(sk.Solver("SRI2"), n_steps)],
                       sk.BrownianPaths(4, 3, 1.0, n_steps, seed), save_trajectory=True)[0]
-    c1, c2 = sk.casimirs(auv)
+    c1, c2 = sk.auv_casimirs(auv)
     assert np.abs(c1 - 2.0).max() <= 1e-12 and np.abs(c2 - 4.0).max() <= 1e-12
     for traj in (sphere, Y, auv):  # the states did move
         assert np.abs(traj[-1] - traj[0]).max() > 0.1

@@ -99,7 +99,7 @@ def _parameters(params) -> AUVParameters:
         return AUVParameters()
     if not isinstance(params, AUVParameters):
         raise TypeError(
-            f"`params` must be AUVParameters or None, got {params!r}; e.g. srkmk.auv_parameters(n_noise=2)."
+            f"`params` must be AUVParameters or None, got {type(params).__name__}; e.g. srkmk.auv_parameters(n_noise=2)."
         )
     return params
 
@@ -111,7 +111,7 @@ def auv_sde(params: AUVParameters | None = None) -> ManifoldSDE:
     return ManifoldSDE.affine(se3_dual(), L)
 
 
-def initial_value(params: AUVParameters | None = None) -> np.ndarray:
+def auv_initial_value(params: AUVParameters | None = None) -> np.ndarray:
     """y_0 = (π_0, p_0) = ((√2, √2, 0), (0, √2, √2)), shape (6,)."""
     return _parameters(params).y0.copy()
 
@@ -123,7 +123,7 @@ def kirchhoff_field(y: np.ndarray, scale: np.ndarray) -> np.ndarray:
     return np.concatenate([np.cross(pi, omega) + np.cross(p, u), np.cross(p, omega)], axis=-1)
 
 
-def casimirs(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def auv_casimirs(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """C_1 = π·p and C_2 = |p|², each of shape y.shape[:-1]."""
     y = check.real_array("y", y, (6,))
     pi, p = y[..., :3], y[..., 3:]

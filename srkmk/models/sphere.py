@@ -49,8 +49,3 @@ def sphere_sde(kappa: float = 1.0, sigma: float = 1.0, axis=(0.0, 0.0, 1.0)) -> 
     c = np.vstack([np.zeros(3), sigma * np.eye(3)])
     return ManifoldSDE.affine(rotation(), L, c)
 
-
-def stationary_mean(kappa: float, sigma: float) -> float:
-    """E[a·x] under the stationary von Mises–Fisher law, coth c − 1/c with c = 2κ/σ²."""
-    c = 2.0 * kappa / sigma**2
-    return 1.0 / np.tanh(c) - 1.0 / c if c > 0 else 0.0
