@@ -304,12 +304,15 @@ def _remote(task, chunks, executor, bar):
 
 
 def _windowed(submit, chunks, workers, wait_first):
-    """Keep at most 4 × workers chunks in flight; yield finished ones in chunk order."""
+    """Keep at most 4 × workers chunks in flight; yield finished ones in chunk order.
+
+    A result (or its error) is taken only when its turn comes, so an error is always that of
+    the first failing chunk in order, whatever the order of completion."""
     pending, finished, next_index = {}, {}, 0
 
     def collect():
         for future in wait_first(list(pending), return_when=FIRST_COMPLETED).done:
-            finished[pending.pop(future)] = future.result()
+            finished[pending.pop(future)] = future
 
     try:
         for index, paths in enumerate(chunks):
@@ -317,7 +320,7 @@ def _windowed(submit, chunks, workers, wait_first):
             while len(pending) >= 4 * workers or (index == len(chunks) - 1 and pending):
                 collect()
                 while next_index in finished:
-                    yield chunks[next_index], finished.pop(next_index)
+                    yield chunks[next_index], finished.pop(next_index).result()
                     next_index += 1
     finally:
         for future in pending:

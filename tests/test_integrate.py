@@ -6,6 +6,7 @@ import pytest
 from scipy.linalg import expm
 
 import srkmk
+import srkmk as sk
 from srkmk import BrownianPaths, ManifoldSDE, Solver, isospectral, left_multiplication, simulate, so, so3, translation
 
 SCHEMES = ["EM", "SRI2", "SRIW1"]
@@ -207,3 +208,17 @@ def test_solve_matches_simulate():
     a = srkmk.solve(sde, y0, 1.0, 2.0**-5, Solver("SRI2"), n_paths=4, seed=2)
     (b,) = simulate(sde, y0, [(Solver("SRI2"), 32)], BrownianPaths(4, 1, 1.0, 32, seed=2))
     assert np.array_equal(a, b)
+
+
+def test_blow_up_is_reported_for_the_first_failing_chunk_whatever_the_threads():
+    # Ambient SRK1 on the three-noise vehicle blows up at h = 1/8 on several paths. The error
+    # must name the same step and paths serially and on threads, whichever chunk finishes first.
+    sde = sk.auv_sde(sk.auv_parameters(n_noise=3))
+    path = sk.BrownianPaths(240, 3, 1.0, 8, seed=7)
+    messages = set()
+    for workers in (1, 2, 2, 2):
+        with pytest.raises(FloatingPointError) as raised:
+            sk.simulate(sde, sk.auv_initial_value(), [(sk.Solver("SRI2", form="ambient"), 8)], path,
+                        chunk_paths=16, workers=workers)
+        messages.add(str(raised.value))
+    assert len(messages) == 1, messages
