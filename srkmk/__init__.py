@@ -10,6 +10,7 @@ The flat public namespace; see the modules for details:
 * :mod:`srkmk.integrate` — the SRI step, SRKMK (Algorithm 3.1), solvers, the driver
 * :mod:`srkmk.levy` — iterated integrals and Lévy areas (Mrongowius–Rößler)
 * :mod:`srkmk.brownian` — shared Brownian increments and exact aggregation
+* :mod:`srkmk.studies` — the study record shared by strong and weak studies; verdicts
 * :mod:`srkmk.convergence` — strong-convergence studies with error bars
 * :mod:`srkmk.ensemble` — chunks on executors and dask clusters; exact expectations
 * :mod:`srkmk.weak` — weak-convergence studies with Monte Carlo error bars
@@ -19,9 +20,9 @@ The flat public namespace; see the modules for details:
 from .actions import Action, isospectral, left_multiplication, rotation, se3_dual, translation
 from .brownian import BrownianPaths, Increments
 from .ensemble import Statistics, expectation
-from .weak import WeakConvergence, WeakStudy, weak_convergence
-from .convergence import (ORDER_TOLERANCE, ConvergenceStudy, SchemeConvergence, bootstrap_orders, fit_order,
-                          strong_convergence, studies_table, verdict)
+from .studies import CONTROL_CEILING, ORDER_TOLERANCE, fit_order, format_order, studies_table, verdict
+from .weak import WeakConvergence, WeakStudy, noise_free_study, quadrature_mean, weak_convergence
+from .convergence import ConvergenceStudy, SchemeConvergence, bootstrap_orders, strong_convergence
 from .integrate import DEFAULT_Q, DEFAULT_Q_SEVERAL_NOISES, Solver, Stepper, TableauPlan, simulate, solve, sri_step
 from .levy import LEVY_AREA_METHODS, iterated_integrals, mr_areas, mr_terms
 from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dexpinv, dexpinv_derivative,
@@ -37,7 +38,8 @@ __all__ = [
     "Action", "isospectral", "left_multiplication", "rotation", "se3_dual", "translation",
     "BrownianPaths", "Increments",
     "Statistics", "expectation", "WeakConvergence", "WeakStudy", "weak_convergence",
-    "ORDER_TOLERANCE", "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
+    "CONTROL_CEILING", "ORDER_TOLERANCE", "format_order", "noise_free_study", "quadrature_mean",
+    "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
     "strong_convergence", "studies_table", "verdict",
     "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "Solver", "Stepper", "TableauPlan", "simulate", "solve", "sri_step",
     "LEVY_AREA_METHODS", "iterated_integrals", "mr_areas", "mr_terms",

@@ -32,6 +32,7 @@ import numpy as np
 from .brownian import BrownianPaths
 from .convergence import strong_convergence
 from .integrate import Solver, simulate
+from .levy import i10
 from .models.auv import AUVParameters, auv_sde, initial_value
 from .models.sphere import sphere_sde
 
@@ -75,7 +76,7 @@ def numpy_auv(scheme: str, n_paths: int, n_steps: int, T: float = 1.0, seed=0, i
     for n in range(n_steps):
         if increments is None:
             dW = sh * rng.standard_normal((n_paths, 1))
-            I10 = 0.5 * h * (dW + sh * rng.standard_normal((n_paths, 1)) / np.sqrt(3.0))
+            I10 = i10(h, dW, rng.standard_normal((n_paths, 1)))
         else:
             dW, I10 = increments[0][n][:, None], increments[1][n][:, None]
         a, b = drift(y), field(y, a1, b1)

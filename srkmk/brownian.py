@@ -233,7 +233,7 @@ class BrownianPaths:
             dW = sqrt_h * z[:, :, 0]
             fine = Increments._unchecked(
                 h, dW,
-                I10=0.5 * h * (dW + sqrt_h * z[:, :, 1] / np.sqrt(3.0)) if I10 else None,
+                I10=levy.i10(h, dW, z[:, :, 1]) if I10 else None,
                 area=self._areas(dW, h, self.n_terms, area_states) if areas else None,
             )
             grids = self._chen_grids(fine, factors)

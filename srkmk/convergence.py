@@ -5,14 +5,17 @@ paths of the Euclidean norm. The order is the least-squares slope of log err aga
 log h; its uncertainty comes from a bootstrap over paths (resampling whole paths keeps
 the correlation between step sizes that the shared paths induce).
 
-One rule decides whether a measured order reproduces a claimed one (:func:`verdict`): the
-95% interval of the fitted order must lie within ±0.1 of the claim.
+The record, its table and plot and the rule that judges an order (:func:`srkmk.verdict`) are
+shared with the weak studies (:mod:`srkmk.studies`). A study judges a paper's claim only when
+asked to (``rule="claim"``); by default it compares each order with its tableau's
+(``rule="tableau"``: "consistent" or "inconsistent").
 """
 from __future__ import annotations
 
-import numbers
+import textwrap
 import time
-from dataclasses import asdict, dataclass
+import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,52 +23,11 @@ from . import _validation as check
 from .brownian import BrownianPaths
 from .integrate import Solver, simulate
 from .sde import ManifoldSDE
+from .studies import (ORDER_TOLERANCE, SchemeRecord, StudyRecord, check_levels, check_rule, fit_order, slopes,
+                      step_sizes, studies_table, verdict)
 
-
-#: Half-width of the band around a claimed order within which the whole 95% interval of a
-#: measured order must lie for the claim to count as reproduced.
-ORDER_TOLERANCE = 0.1
-
-
-def verdict(order_ci, claim: float, tolerance: float = ORDER_TOLERANCE) -> str:
-    """"reproduces" if the interval ``order_ci`` lies within ``claim ± tolerance``,
-    "does not reproduce" if it lies wholly outside, and "inconclusive" if it straddles an edge."""
-    ci = check.real_array("order_ci", order_ci)
-    if ci.shape != (2,) or ci[0] > ci[1]:
-        raise ValueError(f"`order_ci` must be an interval [low, high] with low <= high, got {order_ci!r}.")
-    lo, hi = ci
-    if isinstance(claim, bool) or not isinstance(claim, numbers.Real) or not np.isfinite(claim):
-        raise ValueError(f"`claim` must be a finite real order, got {claim!r}.")
-    tolerance = check.positive_float("tolerance", tolerance)
-    if claim - tolerance <= lo and hi <= claim + tolerance:
-        return "reproduces"
-    if hi < claim - tolerance or lo > claim + tolerance:
-        return "does not reproduce"
-    return "inconclusive"
-
-
-def _positive_series(name: str, values, length: int | None = None) -> np.ndarray:
-    """``values`` checked: a 1-d array of positive finite numbers (of ``length``)."""
-    values = check.real_array(name, values, ndim=1)
-    if length is not None and values.shape != (length,):
-        raise ValueError(f"`{name}` must have one entry per step size in `dt` ({length}), got shape {values.shape}.")
-    if not (values > 0).all():
-        raise ValueError(f"`{name}` must be positive to fit a slope in log-log scale, got {values.tolist()}.")
-    return values
-
-
-def _step_sizes(dt) -> np.ndarray:
-    dt = _positive_series("dt", dt)
-    if len(set(dt.tolist())) < 2:
-        raise ValueError(f"`dt` must hold at least two distinct step sizes, got {dt.tolist()}.")
-    return dt
-
-
-def fit_order(dt: np.ndarray, errors: np.ndarray) -> float:
-    """Least-squares slope of log(errors) against log(dt); both (L,), positive."""
-    dt = _step_sizes(dt)
-    errors = _positive_series("errors", errors, len(dt))
-    return float(np.polyfit(np.log(dt), np.log(errors), 1)[0])
+__all__ = ["ORDER_TOLERANCE", "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
+           "strong_convergence", "studies_table", "verdict"]
 
 
 def bootstrap_orders(dt: np.ndarray, path_errors: np.ndarray, n_bootstrap: int = 2000, seed=12345) -> np.ndarray:
@@ -79,7 +41,7 @@ def bootstrap_orders(dt: np.ndarray, path_errors: np.ndarray, n_bootstrap: int =
     n_bootstrap : int
     seed : int, SeedSequence, Generator or None
     """
-    dt = _step_sizes(dt)
+    dt = step_sizes(dt)
     path_errors = check.real_array("path_errors", path_errors, ndim=2)
     if path_errors.shape[1] != len(dt) or path_errors.shape[0] < 1 or (path_errors < 0).any():
         raise ValueError(
@@ -94,15 +56,8 @@ def bootstrap_orders(dt: np.ndarray, path_errors: np.ndarray, n_bootstrap: int =
     return slopes(dt, means)
 
 
-def slopes(dt: np.ndarray, errors: np.ndarray) -> np.ndarray:
-    """Least-squares slopes of log(errors[b]) against log(dt) for every row b of ``errors`` (B, L)."""
-    x = np.log(dt) - np.log(dt).mean()
-    logs = np.log(errors)
-    return (logs - logs.mean(axis=1, keepdims=True)) @ x / (x @ x)
-
-
 @dataclass
-class SchemeConvergence:
+class SchemeConvergence(SchemeRecord):
     """Strong errors of one solver over step sizes, with the fitted order.
 
     Attributes
@@ -125,6 +80,8 @@ class SchemeConvergence:
         The scheme's strong order (its tableau's claim).
     form : {"srkmk", "ambient"}
         The solver's form (q applies to "srkmk" only).
+    rule : {"tableau", "claim", "control"}
+        How :attr:`verdict` judges the order (:func:`srkmk.verdict`).
     """
 
     label: str
@@ -137,15 +94,18 @@ class SchemeConvergence:
     order_se: float
     expected: float
     form: str = "srkmk"
+    rule: str = "tableau"
 
     @classmethod
     def of(cls, label: str, solver: Solver, dt, path_errors, *, n_noise: int = 1,
-           n_bootstrap: int = 2000) -> SchemeConvergence:
+           n_bootstrap: int = 2000, rule: str = "tableau") -> SchemeConvergence:
         """Mean errors, their standard errors, the fitted order and its bootstrap interval.
 
         ``path_errors`` (paths, L) are the per-path errors at the step sizes ``dt`` (L,), e.g.
-        against an exact solution on the same paths; ``solver`` supplies q and the claim.
+        against an exact solution on the same paths; ``solver`` supplies q and the tableau's
+        order; ``rule`` says how :attr:`verdict` judges it.
         """
+        rule = check_rule(rule)
         check.instance("solver", solver, Solver, "srkmk.Solver('SRI2')")
         boot = bootstrap_orders(dt, path_errors, n_bootstrap)
         dt, path_errors = np.asarray(dt, dtype=float), np.asarray(path_errors, dtype=float)
@@ -161,66 +121,41 @@ class SchemeConvergence:
             order_se=float(boot.std(ddof=1)),
             expected=solver.scheme.strong_order,
             form=solver.form,
+            rule=rule,
         )
 
-    @property
-    def verdict(self) -> str:
-        """:func:`verdict` of the fitted order against ``expected``."""
-        return verdict(self.order_ci, self.expected)
+    def bars(self):
+        """±1.96 standard errors of each mean error; every level is fitted."""
+        return 1.96 * np.array(self.errors_se), np.ones(len(self.dt), dtype=bool)
+
+    def cells(self) -> dict:
+        q = "—" if self.form == "ambient" else ("closed form" if self.q is None else str(self.q))
+        return {"$q$": q, r"error at finest $\Delta$": f"{self.errors[-1]:.2e}"}
 
 
 @dataclass
-class ConvergenceStudy:
-    """The result of :func:`strong_convergence`.
+class ConvergenceStudy(StudyRecord):
+    """The result of :func:`strong_convergence` (a :class:`srkmk.studies.StudyRecord`).
 
-    ``table()`` and ``plot()`` report it; ``to_dict()`` records it (with every parameter, the
-    Lévy-area method and its number of terms), for :func:`srkmk.save_json`.
+    Besides the shared fields it records ``ref_level``, the level of the reference run, and
+    ``warnings``, the messages of the warnings the run raised (with ``warnings="record"``).
     """
 
-    schemes: dict
-    reference: str
-    n_paths: int
-    seed: int | None
-    T: float
-    levels: list
-    ref_level: int
-    levy_area: str | None = None
-    n_terms: int | None = None
-    wall_time_s: float | None = None
+    ref_level: int | None = None
+    warnings: dict | None = None
 
-    def to_dict(self) -> dict:
-        return asdict(self)
+    error_label = r"strong error $E\,\|y_{\mathrm{ref}}(T) - y_\Delta(T)\|$"
+    order_label = "fitted order"
 
-    def table(self, claims: dict | None = None) -> str:
-        """A Markdown table: scheme, q, claimed order, fitted order [95% CI], error at the
-        finest step, and the :func:`verdict` (``claims`` overrides the schemes' own orders)."""
-        return studies_table({"": self}, claims)
-
-    def plot(self, ax=None, slopes: bool = True):
-        """Errors against Δ on log axes, ±1.96 standard errors, and dotted reference slopes
-        at each scheme's claimed order; returns the matplotlib Axes."""
-        import matplotlib.pyplot as plt
-
-        ax = plt.subplots(figsize=(6.4, 4.4))[1] if ax is None else ax
-        for res in self.schemes.values():
-            dt, err = np.array(res.dt), np.array(res.errors)
-            line = ax.errorbar(dt, err, yerr=1.96 * np.array(res.errors_se), marker="o", ms=4, capsize=2,
-                               label=f"{res.label}: {res.order:.2f}")[0]
-            if slopes:
-                ax.plot(dt, err[0] * (dt / dt[0]) ** res.expected, ":", color=line.get_color(), lw=1)
-        return _log_axes(ax, r"strong error $E\,\|y_{\mathrm{ref}}(T) - y_\Delta(T)\|$",
-                        "fitted order (dotted: claimed slope)")
-
-
-def _log_axes(ax, ylabel: str, legend_title: str):
-    """Finish a convergence plot: log–log axes against the step size Δ, grid and legend."""
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("step size Δ")
-    ax.set_ylabel(ylabel)
-    ax.grid(True, which="major", alpha=0.3)
-    ax.legend(fontsize=8, title=legend_title, title_fontsize=8)
-    return ax
+    def warning_summary(self, width: int = 72) -> str:
+        """The recorded RuntimeWarnings as text: how many, and the most frequent message wrapped
+        at ``width`` columns (TeX-like ``^{-1}`` printed as ``⁻¹``)."""
+        if self.warnings is None:
+            return "warnings were not recorded (pass record_warnings=True)"
+        if not self.warnings:
+            return "no RuntimeWarnings"
+        message = max(self.warnings, key=self.warnings.get).replace("^{-1}", "⁻¹")
+        return f"{sum(self.warnings.values())} RuntimeWarnings, e.g.:\n" + textwrap.fill(message, width)
 
 
 def strong_convergence(
@@ -237,6 +172,8 @@ def strong_convergence(
     levy_area: str = "mr",
     n_terms: int | None = None,
     n_bootstrap: int = 2000,
+    rule: str = "tableau",
+    record_warnings: bool = False,
     **options,
 ) -> ConvergenceStudy:
     """Strong errors of several solvers at Δ = T 2^-ℓ against a reference on the same paths.
@@ -256,12 +193,24 @@ def strong_convergence(
         As in :func:`srkmk.simulate`; results do not depend on ``chunk_paths``.
     n_bootstrap : int
         Resamples for the order's uncertainty.
+    rule : {"tableau", "claim", "control"}
+        How each scheme's :attr:`~SchemeConvergence.verdict` judges its order
+        (:func:`srkmk.verdict`): ``"tableau"`` (the default) compares it with the tableau's order
+        ("consistent"/"inconsistent"); pass ``"claim"`` only when a paper claims these orders for
+        this problem ("reproduces"/"does not reproduce"), and ``"control"`` for a negative control.
+    record_warnings : bool
+        Catch every RuntimeWarning the run raises (e.g. a truncated dexp⁻¹ series evaluated
+        outside its radius) and record the messages with their counts in
+        :attr:`ConvergenceStudy.warnings` instead of showing them;
+        :meth:`ConvergenceStudy.warning_summary` prints them.
 
     Returns
     -------
     ConvergenceStudy
     """
-    levels = _levels(levels)
+    levels = check_levels(levels)
+    rule = check_rule(rule)
+    record_warnings = check.flag("record_warnings", record_warnings)
     ref_level = check.positive_int("ref_level", ref_level)
     if max(levels) >= ref_level:
         raise ValueError(
@@ -285,7 +234,19 @@ def strong_convergence(
         raise TypeError(f"`sde` must be a srkmk.ManifoldSDE, got {type(sde).__name__}.")
     brownian = BrownianPaths(n_paths, sde.n_noise, T, 2**ref_level, seed, levy_area=levy_area, n_terms=n_terms)
     start = time.perf_counter()
-    finals = simulate(sde, y0, runs, brownian, **options)
+    if record_warnings:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            finals = simulate(sde, y0, runs, brownian, **options)
+        recorded = {}
+        for w in caught:
+            if issubclass(w.category, RuntimeWarning):
+                recorded[str(w.message)] = recorded.get(str(w.message), 0) + 1
+            else:  # only RuntimeWarnings are recorded; show the others as usual
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    else:
+        finals = simulate(sde, y0, runs, brownian, **options)
+        recorded = None
     wall_time = time.perf_counter() - start
     ref = finals[0].reshape(n_paths, -1)
     dt = np.array([T * 2.0**-level for level in levels])
@@ -297,7 +258,7 @@ def strong_convergence(
             axis=1,
         )
         results[label] = SchemeConvergence.of(label, solver, dt, path_errors, n_noise=sde.n_noise,
-                                              n_bootstrap=n_bootstrap)
+                                              n_bootstrap=n_bootstrap, rule=rule)
     return ConvergenceStudy(
         schemes=results,
         reference=reference.label,
@@ -309,47 +270,5 @@ def strong_convergence(
         levy_area=brownian.levy_area,
         n_terms=brownian.n_terms,
         wall_time_s=wall_time,
+        warnings=recorded,
     )
-
-
-_COLUMNS = ("scheme", "q", "claim", "fitted order [95% CI]", "error at finest Δ", "verdict")
-
-
-def studies_table(studies: dict, claims: dict | None = None) -> str:
-    """One Markdown table of several studies, with a first column naming each study (the keys
-    of ``studies``; omitted when the only key is ""). ``claims`` maps scheme labels to the order
-    to judge them against, overriding each scheme's own claim."""
-    if not isinstance(studies, dict) or not all(isinstance(s, ConvergenceStudy) for s in studies.values()):
-        raise TypeError(f"`studies` must be a dict of name -> ConvergenceStudy, got {studies!r}.")
-    if claims is not None and not isinstance(claims, dict):
-        raise TypeError(f"`claims` must be a dict of scheme label -> claimed order, or None; got {claims!r}.")
-    named = list(studies) != [""]
-    columns = (("study",) if named else ()) + _COLUMNS
-    rows = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    for name, study in studies.items():
-        for label, res in study.schemes.items():
-            claim = res.expected if claims is None or label not in claims else claims[label]
-            q = "—" if res.form == "ambient" else ("closed form" if res.q is None else str(res.q))
-            lo, hi = res.order_ci
-            cells = ([name] if named else []) + [
-                label, q, f"{claim:g}", f"{res.order:.3f} [{lo:.3f}, {hi:.3f}]", f"{res.errors[-1]:.2e}",
-                verdict(res.order_ci, claim)]
-            rows.append("| " + " | ".join(cells) + " |")
-    return "\n".join(rows)
-
-
-def _levels(levels) -> list[int]:
-    """Validate step-size levels: at least two distinct integers ℓ ≥ 0 (Δ = T 2^-ℓ)."""
-    if isinstance(levels, (str, bytes)) or not hasattr(levels, "__iter__"):
-        raise TypeError(f"`levels` must be a sequence of integers ℓ (steps T 2^-ℓ), got {levels!r}; e.g. range(3, 9).")
-    levels = list(levels)
-    for level in levels:
-        if isinstance(level, bool) or not isinstance(level, numbers.Integral) or level < 0:
-            raise ValueError(
-                f"`levels` must hold non-negative integers ℓ (steps T 2^-ℓ), got {level!r} in {levels!r}; "
-                "e.g. levels=range(3, 9)."
-            )
-    levels = [int(level) for level in levels]
-    if len(levels) < 2 or len(set(levels)) != len(levels):
-        raise ValueError(f"`levels` must hold at least two distinct integers, got {levels!r}.")
-    return levels

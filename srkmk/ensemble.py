@@ -93,6 +93,18 @@ class Statistics:
                           tuple(a + b for a, b in zip(self.sums, other.sums)),
                           tuple(a + b for a, b in zip(self.squares, other.squares)))
 
+    @classmethod
+    def merge(cls, parts) -> list[Statistics]:
+        """Merge chunk results run by run: ``parts`` is an iterable of lists (one list per chunk,
+        one Statistics per run, the same runs in every list); returns one list of the merged
+        Statistics per run. Exact, so any grouping or order of the chunks gives the same result."""
+        total = None
+        for chunk in parts:
+            total = list(chunk) if total is None else [a + b for a, b in zip(total, chunk, strict=True)]
+        if total is None:
+            raise ValueError("`parts` must hold at least one list of Statistics, got none.")
+        return total
+
     @property
     def mean(self) -> np.ndarray:
         """The correctly rounded sample mean, shape ``shape``."""

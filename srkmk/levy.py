@@ -54,6 +54,19 @@ def mr_terms(m: int, h: float) -> int:
     return max(1, math.ceil(math.sqrt(m) / (math.sqrt(12.0) * math.pi * math.sqrt(h))))
 
 
+def i10(h: float, dW: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """The iterated integral I_(k,0) = ∫ (W_k(s) − W_k(t)) ds over a step of length ``h``.
+
+    Given ΔW_k it is Gaussian with mean h ΔW_k / 2 and variance h³/12, so with ζ_k ~ N(0, 1)
+    independent of ΔW (Kloeden & Platen 1992, Sec. 10.4):
+
+        I_(k,0) = ½ h (ΔW_k + √h ζ_k / √3).
+
+    ``dW`` and ``zeta`` have the same shape (any), and so has the result.
+    """
+    return 0.5 * h * (dW + np.sqrt(h) * zeta / np.sqrt(3.0))
+
+
 def mr_error_bound(m: int, h: float, n: int) -> float:
     """Bound C/n, C = √m h/(√12 π), on the root-mean-square error of each simulated A_kl."""
     return math.sqrt(m) * h / (math.sqrt(12.0) * math.pi * n)

@@ -17,17 +17,21 @@ half-width z·√(Σ_j Var_j / N).
 """
 from __future__ import annotations
 
+import numbers
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import _validation as check
 from ._runner import run_chunks
 from .brownian import BrownianPaths
-from .convergence import _levels, _log_axes, fit_order, slopes, verdict
+from .levy import i10
+from .studies import (SchemeRecord, StudyRecord, check_levels, check_rule, fit_order, local_slopes, slopes,
+                      step_sizes)
 from .ensemble import Statistics, check_functional, functional_values
-from .integrate import Solver, plan_task
+from .integrate import Solver, Stepper, plan_task
+from .maps import AffineMaps
 from .sde import ManifoldSDE
 
 #: A level counts as resolved when its error is at least this many half-widths.
@@ -35,7 +39,7 @@ RESOLUTION = 2.0
 
 
 @dataclass
-class WeakConvergence:
+class WeakConvergence(SchemeRecord):
     """Weak errors of one solver over step sizes, with the fitted order.
 
     Attributes
@@ -51,7 +55,9 @@ class WeakConvergence:
     order_ci : [float, float] or None
         95% interval from a parametric bootstrap of the level means.
     expected : float
-        The scheme's claimed weak order.
+        The scheme's weak order (its tableau's claim).
+    rule : {"tableau", "claim", "control"}
+        How :attr:`verdict` judges the order (:func:`srkmk.verdict`).
     """
 
     label: str
@@ -62,58 +68,25 @@ class WeakConvergence:
     order: float | None
     order_ci: list | None
     expected: float
+    rule: str = "tableau"
 
-    @property
-    def verdict(self) -> str:
-        if self.order_ci is None:
-            return "not resolved"
-        return verdict(self.order_ci, self.expected)
+    def bars(self):
+        """The 95% half-widths (capped below the error, for log axes) and the resolved levels."""
+        err = np.array(self.errors)
+        return np.minimum(np.array(self.half_widths), 0.999 * err), np.array(self.resolved, dtype=bool)
+
+    def cells(self) -> dict:
+        return {"levels fitted": f"{sum(self.resolved)} of {len(self.resolved)}"}
 
 
 @dataclass
-class WeakStudy:
-    """The result of :func:`weak_convergence`; ``table()`` and ``plot()`` report it, ``to_dict()``
+class WeakStudy(StudyRecord):
+    """The result of :func:`weak_convergence` or :func:`noise_free_study` (a
+    :class:`srkmk.studies.StudyRecord`); ``table()`` and ``plot()`` report it, ``to_dict()``
     records it (for :func:`srkmk.save_json`)."""
 
-    schemes: dict
-    reference: str
-    n_paths: int
-    seed: int | None
-    T: float
-    levels: list
-    levy_area: str | None
-    n_terms: int | None
-    wall_time_s: float
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    def table(self) -> str:
-        rows = ["| scheme | claim | fitted weak order [95% CI] | levels fitted | verdict |", "|---|---|---|---|---|"]
-        for res in self.schemes.values():
-            fitted = "–" if res.order is None else f"{res.order:.2f} [{res.order_ci[0]:.2f}, {res.order_ci[1]:.2f}]"
-            rows.append(f"| {res.label} | {res.expected:g} | {fitted} | {sum(res.resolved)} of "
-                        f"{len(res.resolved)} | {res.verdict} |")
-        return "\n".join(rows)
-
-    def plot(self, ax=None):
-        """Errors with 95% half-widths on log axes; unresolved levels hollow; dotted claimed slopes."""
-        import matplotlib.pyplot as plt
-
-        ax = plt.subplots(figsize=(6.4, 4.4))[1] if ax is None else ax
-        for res in self.schemes.values():
-            dt, err, hw = (np.array(v) for v in (res.dt, res.errors, res.half_widths))
-            ok = np.array(res.resolved)
-            label = res.label + ("" if res.order is None else f": {res.order:.2f}")
-            line = ax.errorbar(dt, err, yerr=np.minimum(hw, 0.999 * err), ls="-", marker="", capsize=2,
-                               label=label)[0]
-            ax.plot(dt[ok], err[ok], "o", color=line.get_color(), ms=5)
-            ax.plot(dt[~ok], err[~ok], "o", mfc="none", color=line.get_color(), ms=5)
-            if ok.any():
-                anchor = np.flatnonzero(ok)[0]
-                ax.plot(dt, err[anchor] * (dt / dt[anchor]) ** res.expected, ":", color=line.get_color(), lw=1)
-        return _log_axes(ax, r"weak error $|E\,\varphi(y_\Delta(T)) - E\,\varphi(y(T))|$",
-                        "fitted weak order (hollow: not resolved)")
+    error_label = r"weak error $|E\,\varphi(y_\Delta(T)) - E\,\varphi(y(T))|$"
+    order_label = "fitted weak order (hollow: not resolved)"
 
 
 class _WeakReduce:
@@ -172,6 +145,7 @@ def weak_convergence(
     executor=None,
     progress=False,
     n_bootstrap: int = 2000,
+    rule: str = "tableau",
 ) -> WeakStudy:
     """Weak errors of several solvers at Δ = T 2^-ℓ, with 95% half-widths and fitted orders.
 
@@ -198,6 +172,10 @@ def weak_convergence(
         As in :func:`srkmk.simulate`.
     n_bootstrap : int
         Draws of the parametric bootstrap of the order's interval.
+    rule : {"tableau", "claim", "control"}
+        How each scheme's verdict judges its order (:func:`srkmk.verdict`): ``"tableau"`` (the
+        default) against the tableau's weak order, "consistent" or "inconsistent"; pass
+        ``"claim"`` when the orders are claimed in the literature for this problem.
 
     Returns
     -------
@@ -210,7 +188,8 @@ def weak_convergence(
     if not isinstance(solvers, dict) or not solvers or not all(isinstance(s, Solver) for s in solvers.values()):
         raise TypeError(f"`solvers` must be a non-empty dict of label -> Solver, got {solvers!r}.")
     check.instance("sde", sde, ManifoldSDE, "srkmk.auv_sde()")
-    levels = sorted(_levels(levels))  # coarse to fine
+    levels = sorted(check_levels(levels))  # coarse to fine
+    rule = check_rule(rule)
     n_paths = check.positive_int("n_paths", n_paths)
     n_bootstrap = check.positive_int("n_bootstrap", n_bootstrap)
     fine = levels[-1]
@@ -240,9 +219,8 @@ def weak_convergence(
     if exact is not None and exact.shape != value_shape:
         raise ValueError(f"`exact` must have the shape of one value of `phi`, {value_shape}, got {exact.shape}.")
     start = time.perf_counter()
-    total = None
-    for _, chunk in run_chunks(task, workers=workers, executor=executor, progress=progress):
-        total = chunk if total is None else [a + b for a, b in zip(total, chunk)]
+    total = Statistics.merge(chunk for _, chunk in run_chunks(task, workers=workers, executor=executor,
+                                                                progress=progress))
     wall = time.perf_counter() - start
     shown = levels if mode != "richardson" else levels[:-2]
     per_solver = len(shown)
@@ -252,27 +230,99 @@ def weak_convergence(
         stats = total[i * per_solver:(i + 1) * per_solver]
         errors, half, resolved, fitted, ci = _fit(dt, stats, 1.96, n_bootstrap, seed=12345 + i)
         results[label] = WeakConvergence(label, dt, errors.tolist(), half.tolist(), resolved.tolist(),
-                                         fitted, ci, solver.scheme.weak_order)
+                                         fitted, ci, solver.scheme.weak_order, rule)
     return WeakStudy(results, description, n_paths, seed if isinstance(seed, int) else None, float(T), shown,
                      brownian.levy_area, brownian.n_terms, wall)
 
 
-def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int, nodes: int = 40) -> np.ndarray:
-    """E[y_N] of an SRKMK solver on a matrix group with constant generators, by quadrature.
+def noise_free_study(errors: dict, dt, expected: dict, levels, T: float, *,
+                     reference: str = "exact value, by quadrature", rule: str = "tableau") -> WeakStudy:
+    """A :class:`WeakStudy` from weak errors without Monte Carlo noise (e.g. by quadrature).
 
-    With f_0, f_1 constant and λ(Ω, Y) = exp(Ω) Y, one step is Y_{n+1} = exp(Ω_1) Y_n with
-    Ω_1 a function of the step's (ΔW, I_(1,0)) alone, independent of Y_n; the steps are
-    independent, so E[Y_N] = (E exp Ω_1)^N Y_0. The expectation over the two Gaussians is a
-    tensor Gauss–Hermite rule with ``nodes``² points, exact to rounding for this smooth
-    integrand (40 nodes: ~1e-15). This gives each scheme's weak error on the closed-form
-    test of E[Y(T)] = exp(T (f_0 + ½ f_1²)) Y_0 without Monte Carlo noise.
+    Without sampling error the uncertainty of an order is how far the levels are from the
+    asymptotic regime. So the order is fitted on the finer half of the levels, and its
+    "interval" spans that fit and the local slope of the finest pair (:func:`local_slopes`);
+    every level counts as resolved, with half-width 0.
+
+    Parameters
+    ----------
+    errors : dict of label -> array (L,)
+        Positive weak errors per step size, coarse to fine.
+    dt : array (L,)
+        The step sizes Δ = T 2^-ℓ.
+    expected : dict of label -> float
+        Each scheme's tableau (or claimed) weak order.
+    levels : sequence of int (L,)
+        The levels ℓ.
+    T : float
+    reference : str
+        What the errors were measured against.
+    rule : {"tableau", "claim", "control"}
+        As in :func:`weak_convergence`.
+    """
+    rule = check_rule(rule)
+    if not isinstance(errors, dict) or not errors:
+        raise TypeError(f"`errors` must be a non-empty dict of label -> weak errors, got {type(errors).__name__}.")
+    if not isinstance(expected, dict) or not set(errors) <= set(expected) or not all(
+            isinstance(expected[k], numbers.Real) and not isinstance(expected[k], bool) for k in errors):
+        raise ValueError(f"`expected` must map every label of `errors` {sorted(errors)} to an order, "
+                         f"got {expected!r}.")
+    dt = step_sizes(dt)
+    levels = check_levels(levels)
+    T = check.positive_float("T", T)
+    if len(levels) != len(dt):
+        raise ValueError(f"`dt` must have one step size per level in `levels` ({len(levels)}), got {len(dt)}.")
+    half, n = len(dt) // 2, len(dt)
+    schemes = {}
+    for label, err in errors.items():
+        err = np.asarray(err, dtype=float)
+        fine = fit_order(dt[half:], err[half:])
+        ci = sorted([fine, float(local_slopes(dt, err)[-1])])
+        schemes[label] = WeakConvergence(label, dt.tolist(), err.tolist(), [0.0] * n, [True] * n, fine, ci,
+                                         float(expected[label]), rule)
+    return WeakStudy(schemes, reference, 0, None, T, levels, None, None, 0.0)
+
+
+def gauss_hermite(nodes: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Hermite nodes z (nodes,) and weights w (nodes,), Σ w = 1, for the expectation over
+    one standard normal: E g(Z) ≈ Σ_i w_i g(z_i), exact for polynomials of degree < 2 nodes."""
+    z, w = np.polynomial.hermite_e.hermegauss(check.positive_int("nodes", nodes))  # weight exp(−z²/2)
+    return z, w / w.sum()
+
+
+def gauss_hermite_increments(h: float, nodes: int = 40) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tensor Gauss–Hermite rule over one step's (ΔW, I_(1,0)) of a scalar Brownian motion.
+
+    Returns weights (P,), ΔW (P, 1) and I_(1,0) (P, 1), P = nodes², so that
+    E g(ΔW, I_(1,0)) ≈ Σ_p weights[p] g(ΔW[p], I_(1,0)[p]): ΔW = √h ξ and I_(1,0) from ξ and
+    an independent ζ (:func:`srkmk.levy.i10`), each on the rule of :func:`gauss_hermite`.
+    """
+    h = check.positive_float("h", h)
+    z, w = gauss_hermite(nodes)
+    z1, z2 = (a.ravel() for a in np.meshgrid(z, z, indexing="ij"))
+    dW = np.sqrt(h) * z1[:, None]
+    return np.outer(w, w).ravel(), dW, i10(h, dW, z2[:, None])
+
+
+def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int, nodes: int = 40) -> np.ndarray:
+    """E[y_N] of a solver on a matrix group with constant generators, by quadrature.
+
+    With f_0, f_1 constant and λ(Ω, Y) = exp(Ω) Y, one SRKMK step is Y_{n+1} = exp(Ω_1) Y_n
+    with Ω_1 a function of the step's (ΔW, I_(1,0)) alone, independent of Y_n; an ambient step
+    (``form="ambient"``) of dY = (F_0 + ½ F_1²) Y dt + F_1 Y dW is Y_{n+1} = R Y_n with R
+    likewise a function of (ΔW, I_(1,0)) alone, because every stage is linear in Y. Either way
+    the steps are independent, so E[Y_N] = (E M)^N Y_0 with M = exp(Ω_1) or R, the step taken
+    from Y = I. The expectation over the two Gaussians is a tensor Gauss–Hermite rule with
+    ``nodes``² points (:func:`gauss_hermite_increments`), exact to rounding for this smooth
+    integrand (40 nodes: ~1e-15). This gives each scheme's weak error on the closed-form test of
+    E[Y(T)] = exp(T (f_0 + ½ f_1²)) Y_0 without Monte Carlo noise.
 
     Parameters
     ----------
     sde : ManifoldSDE
         Left multiplication on a matrix group, one noise, constant maps (AffineMaps with L = 0).
     solver : Solver
-        A solver of the SRKMK form.
+        Of either form, "srkmk" or "ambient".
     y0 : array, shape (n, n)
     T : float
     n_steps : int
@@ -283,8 +333,6 @@ def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int
     -------
     ndarray, shape (n, n)
     """
-    from .maps import AffineMaps
-
     check.instance("sde", sde, ManifoldSDE, "ManifoldSDE.affine(left_multiplication(so3), zeros((2, 3, 9)), c)")
     check.instance("solver", solver, Solver, "Solver('SRIW1')")
     maps = sde.compiled
@@ -294,22 +342,13 @@ def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int
             "`sde` must be left multiplication on a matrix group with one noise and constant maps "
             "(ManifoldSDE.affine with L = 0) for `quadrature_mean`."
         )
-    if solver.form != "srkmk":
-        raise ValueError(f"`solver` must be of the SRKMK form for `quadrature_mean`, got form={solver.form!r}.")
     y0 = check.real_array("y0", y0)
     if y0.shape != sde.state_shape:
         raise ValueError(f"`y0` must be one state of shape {sde.state_shape}, got {y0.shape}.")
     n_steps = check.positive_int("n_steps", n_steps)
     h = check.positive_float("T", T) / n_steps
-    z, w = np.polynomial.hermite_e.hermegauss(check.positive_int("nodes", nodes))  # weight exp(−z²/2)
-    w = w / w.sum()
-    z1, z2 = (a.ravel() for a in np.meshgrid(z, z, indexing="ij"))
-    weights = np.outer(w, w).ravel()
-    dW = np.sqrt(h) * z1[:, None]
-    I10 = 0.5 * h * (dW + np.sqrt(h) * z2[:, None] / np.sqrt(3.0))
+    weights, dW, I10 = gauss_hermite_increments(h, nodes)
     base = np.broadcast_to(np.eye(sde.state_shape[0]), (len(weights),) + sde.state_shape)
-    from .integrate import Stepper
-
-    step = Stepper(solver, sde).step(np.ascontiguousarray(base), h, dW, I10)  # exp(Ω_1) for every node
+    step = Stepper(solver, sde).step(np.ascontiguousarray(base), h, dW, I10)  # M for every node
     M = np.einsum("p,pij->ij", weights, step)
     return np.linalg.matrix_power(M, n_steps) @ y0
