@@ -196,6 +196,15 @@ class SchemeRecord:
         """:func:`format_order` of the fitted order."""
         return format_order(self.order, self.order_ci)
 
+    def claim_fields(self, claim=None) -> dict:
+        """The keyword arguments of :meth:`srkmk.Chapter.claim` for this order: ``paper`` (the
+        claimed order, ``claim`` or else ``expected``), ``measured``, ``lo``, ``hi``,
+        ``verdict`` and ``rule``."""
+        claim = self.expected if claim is None else claim
+        lo, hi = (None, None) if self.order_ci is None else self.order_ci
+        return {"paper": claim, "measured": self.order, "lo": lo, "hi": hi, "verdict": self.judge(claim),
+                "rule": self.rule}
+
     def bars(self) -> tuple[np.ndarray, np.ndarray]:
         """The error bars (L,) and which levels were fitted (L,) bool."""
         raise NotImplementedError
