@@ -1,12 +1,20 @@
-"""Figures with their numbers: every figure the book draws is saved with the data it shows.
+"""Records of an executed chapter: its figures with their numbers, its claims and its cost.
 
-A test, or a reader rerunning a chapter with other parameters, reads ``name.json`` instead
-of scraping the image or the notebook's output.
+Every figure the book draws is saved with the data it shows (:func:`save_figure`), so a test,
+or a reader rerunning a chapter with other parameters, reads ``name.json`` instead of scraping
+the image or the notebook's output. Every verdict a chapter computes is recorded with
+:class:`Chapter`, and the reproduction page reads those records from the same build
+(:func:`read_chapters`, :func:`claims_table`, :func:`costs_table`), so none of its numbers is
+typed.
 """
 from __future__ import annotations
 
 import json
 import os
+import time
+from pathlib import Path
+
+from .studies import RULES, format_order
 
 
 def _target(directory, name) -> str:
@@ -18,8 +26,22 @@ def _target(directory, name) -> str:
     return os.path.join(directory, name)
 
 
+#: File names that :class:`Chapter` writes; :func:`save_json` and :func:`save_figure` refuse
+#: them, so that a figure cannot overwrite a chapter's record.
+RESERVED_NAMES = ("claims", "cost")
+
+
 def save_json(directory, name: str, data) -> str:
-    """Write ``data`` (JSON-serialisable) to ``directory/name.json``; return the path."""
+    """Write ``data`` (JSON-serialisable) to ``directory/name.json``; return the path.
+
+    ``name`` may not be one of :data:`RESERVED_NAMES`, which hold the chapter's record."""
+    if name in RESERVED_NAMES:
+        raise ValueError(f"`name` {name!r} is reserved for the chapter's record (srkmk.Chapter writes "
+                         f"{', '.join(n + '.json' for n in RESERVED_NAMES)}); choose another, e.g. 'area_{name}'.")
+    return _write_json(directory, name, data)
+
+
+def _write_json(directory, name: str, data) -> str:
     try:
         text = json.dumps(data, indent=2, allow_nan=False)
     except (TypeError, ValueError) as exc:
@@ -34,10 +56,18 @@ def save_figure(fig, directory, name: str, data) -> str:
     """Write ``fig`` to ``directory/name.png`` and the numbers it shows to ``name.json``."""
     if not callable(getattr(fig, "savefig", None)):
         raise TypeError(f"`fig` must be a matplotlib Figure, got {type(fig).__name__}.")
-    save_json(directory, name, data)
+    save_json(directory, name, data)   # checks `name` first
     path = os.path.join(directory, f"{name}.png")
     fig.savefig(path, dpi=110, bbox_inches="tight")
     return path
+
+
+#: Verdicts that say a claim failed; the reproduction page prints them in bold.
+NEGATIVE_VERDICTS = frozenset(words[1] for words in RULES.values())
+
+#: The rules a claim may be judged by: those of :func:`srkmk.verdict` (orders) and "bound", a
+#: measured size against a stated bound (e.g. a Casimir kept to rounding, at most 1e-12).
+CLAIM_RULES = (*RULES, "bound")
 
 
 class Chapter:
@@ -49,45 +79,56 @@ class Chapter:
     * ``output_dir/claims.json``: ``{"chapter", "title", "claims": [row, ...]}``, one row per
       claim with the keys of :meth:`claim`;
     * ``output_dir/cost.json``: ``{"chapter", "wall_seconds", "cpu", "cores", "load",
-      "numba_cache"}``, the wall time since the chapter started, the machine (read at run time)
-      and the numba cache state at the start (``"cold"``, ``"warm"`` or ``"disabled"``).
+      "numba_cache", "finished"}``: the wall time since the chapter started, the machine (read
+      at run time), the numba cache state at the start (``"cold"``, ``"warm"`` or
+      ``"disabled"``) and the UTC time of ``finish``.
 
-    The reproduction page reads these files from the same build, so none of its numbers is typed.
+    The reproduction page reads these files from the same build (:func:`read_chapters`), so
+    none of its numbers is typed.
     """
 
     def __init__(self, name: str, output_dir, title: str = ""):
-        import time
-
         if not isinstance(name, str) or not name:
             raise ValueError(f"`name` must be the chapter's notebook name, e.g. '07_weak_convergence'; got {name!r}.")
+        if not isinstance(title, str):
+            raise ValueError(f"`title` must be a string (the chapter's heading), got {type(title).__name__}.")
         _target(output_dir, "claims")  # checks the folder and makes it
         self.name, self.title, self.output_dir = name, title, output_dir
         self.claims: list[dict] = []
         self._start = time.perf_counter()
         self._cache = machine()["numba_cache"]
 
+    def __repr__(self) -> str:
+        return f"Chapter({self.name!r}, {len(self.claims)} claims)"
+
     def claim(self, claim: str, setup: str, verdict: str, *, paper=None, measured=None, lo=None, hi=None,
               rule: str = "claim") -> dict:
-        """Record one verdict.
+        """Record one verdict and return its row.
 
         Parameters
         ----------
         claim : str
             What is claimed, in MyST markdown (math in ``$...$``), e.g. ``"gSRK1.5 strong order"``.
         setup : str
-            The set-up it was measured in, e.g. ``"(A) AUV, m = 1, q = 2"``.
+            The set-up it was measured in, e.g. ``"1000 paths, $\\Delta = 2^{-7}\\dots2^{-14}$"``.
         verdict : str
-            The computed verdict (``srkmk.verdict``), never typed by hand.
+            The computed verdict (:func:`srkmk.verdict`, or a comparison with a bound), never
+            typed by hand. For an order rule it must be one of that rule's words.
         paper : float or str, optional
-            The paper's value, if the paper makes the claim.
-        measured, lo, hi : float, optional
-            The measured value and its interval.
+            The paper's value (or the tableau's order), if there is one.
+        measured : float or str, optional
+            The measured value; ``lo`` and ``hi`` its interval (orders: the 95% interval).
         rule : str
-            Which rule gave the verdict: ``"claim"``, ``"control"``, ``"tableau"`` or ``"bound"``.
+            Which rule gave the verdict: ``"claim"``, ``"control"``, ``"tableau"`` (the rules of
+            :func:`srkmk.verdict`) or ``"bound"``.
+
+        Text may not contain "|", which would end a table cell: write ``\\lvert x\\rvert``.
         """
         def number(key, value):
             if value is None or isinstance(value, str):
                 return value
+            if isinstance(value, bool):
+                raise ValueError(f"`{key}` must be a finite number, a string or None, got {value!r}.")
             value = float(value)
             if value != value or value in (float("inf"), float("-inf")):
                 raise ValueError(f"`{key}` must be a finite number or None, got {value!r}.")
@@ -96,19 +137,31 @@ class Chapter:
         for key, value in (("claim", claim), ("setup", setup), ("verdict", verdict), ("rule", rule)):
             if not isinstance(value, str) or not value:
                 raise ValueError(f"`{key}` must be a non-empty string, got {value!r}.")
+        if rule not in CLAIM_RULES:
+            raise ValueError(f"`rule` must be one of {list(CLAIM_RULES)}, got {rule!r}.")
+        if rule in RULES and verdict not in RULES[rule]:
+            raise ValueError(f"`verdict` must be one of {list(RULES[rule])} under rule {rule!r}, got {verdict!r}; "
+                             "compute it with srkmk.verdict(order_ci, claim, rule=rule).")
         row = {"claim": claim, "setup": setup, "paper": number("paper", paper), "measured": number("measured", measured),
                "lo": number("lo", lo), "hi": number("hi", hi), "verdict": verdict, "rule": rule}
+        if (row["lo"] is None) != (row["hi"] is None):
+            raise ValueError(f"`lo` and `hi` must be given together, got lo={lo!r}, hi={hi!r}.")
+        if rule in RULES and not all(isinstance(row[k], float) for k in ("measured", "lo", "hi")):
+            raise ValueError(f"a claim under rule {rule!r} is an order: give `measured`, `lo` and `hi` as numbers.")
+        for key, value in row.items():
+            if isinstance(value, str) and "|" in value:
+                raise ValueError(f"`{key}` must not contain '|', which ends a table cell; got {value!r}. "
+                                 "Write \\lvert x\\rvert or \\lVert x\\rVert in math.")
         self.claims.append(row)
         return row
 
     def finish(self) -> dict:
         """Write ``claims.json`` and ``cost.json``; return the cost record."""
-        import time
-
-        save_json(self.output_dir, "claims", {"chapter": self.name, "title": self.title, "claims": self.claims})
+        _write_json(self.output_dir, "claims", {"chapter": self.name, "title": self.title, "claims": self.claims})
         cost = {"chapter": self.name, "wall_seconds": time.perf_counter() - self._start,
-                **{k: v for k, v in machine().items() if k != "numba_cache"}, "numba_cache": self._cache}
-        save_json(self.output_dir, "cost", cost)
+                **{k: v for k, v in machine().items() if k != "numba_cache"}, "numba_cache": self._cache,
+                "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        _write_json(self.output_dir, "cost", cost)
         return cost
 
 
@@ -137,3 +190,114 @@ def machine() -> dict:
     except OSError:
         load = None
     return {"cpu": cpu, "cores": cores, "load": load, "numba_cache": _jit.cache_state()}
+
+
+# --- the reproduction page ------------------------------------------------------------------------
+
+def read_chapters(outputs_root) -> list[dict]:
+    """Every chapter record under ``outputs_root``: one dict per ``*/claims.json``, sorted by
+    chapter name, with the keys of ``claims.json`` and ``"cost"`` (its ``cost.json``, or None)."""
+    if not isinstance(outputs_root, (str, os.PathLike)):
+        raise TypeError(f"`outputs_root` must be a path (str or os.PathLike), got {type(outputs_root).__name__}.")
+    root = Path(outputs_root)
+    if not root.is_dir():
+        raise ValueError(f"`outputs_root` must be the folder that holds each chapter's output folder, "
+                         f"got {str(root)!r}, which is not a directory.")
+    chapters = []
+    for path in sorted(root.glob("*/claims.json")):
+        record = json.loads(path.read_text())
+        if not {"chapter", "title", "claims"} <= set(record):
+            raise ValueError(f"{path} is not a chapter record: it lacks 'chapter', 'title' or 'claims'.")
+        cost = path.with_name("cost.json")
+        record["cost"] = json.loads(cost.read_text()) if cost.is_file() else None
+        chapters.append(record)
+    return sorted(chapters, key=lambda record: record["chapter"])
+
+
+def measured_text(row: dict) -> str:
+    """The measured cell of a claim row: an order with its interval (:func:`srkmk.format_order`),
+    a size in scientific notation (rule "bound"), a number, or the chapter's own text."""
+    measured, lo, hi = row["measured"], row["lo"], row["hi"]
+    if measured is None:
+        return "—"
+    if isinstance(measured, str):
+        return measured
+    if lo is not None:
+        return format_order(measured, [lo, hi])
+    if row["rule"] == "bound":
+        return _scientific(measured)
+    return f"{measured:.3f}"
+
+
+def _scientific(value: float) -> str:
+    """``value`` as MyST math, e.g. ``$8.0\\times10^{-15}$``."""
+    if value == 0:
+        return "$0$"
+    mantissa, exponent = f"{value:.1e}".split("e")
+    return f"${mantissa}\\times10^{{{int(exponent)}}}$"
+
+
+def _cell(value) -> str:
+    if value is None:
+        return "—"
+    return value if isinstance(value, str) else f"{value:g}"
+
+
+def _verdict_cell(verdict: str) -> str:
+    return f"**{verdict}**" if verdict in NEGATIVE_VERDICTS else verdict
+
+
+#: Columns of :func:`claims_table`.
+CLAIM_COLUMNS = ("claim", "set-up", "paper", "measured", "verdict")
+
+
+def claims_table(claims: list) -> str:
+    """A Markdown table of claim rows (:meth:`Chapter.claim`): claim, set-up, paper value,
+    measured value (:func:`measured_text`) and verdict, negative verdicts in bold."""
+    if not isinstance(claims, list) or not all(isinstance(row, dict) for row in claims):
+        raise TypeError(f"`claims` must be a list of claim rows (dicts), got {type(claims).__name__}.")
+    rows = ["| " + " | ".join(CLAIM_COLUMNS) + " |", "|" + "---|" * len(CLAIM_COLUMNS)]
+    for row in claims:
+        cells = (row["claim"], row["setup"], _cell(row["paper"]), measured_text(row), _verdict_cell(row["verdict"]))
+        rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def failures_table(chapters: list) -> str:
+    """A Markdown table of every claim row of ``chapters`` (:func:`read_chapters`) whose verdict
+    says the claim failed (:data:`NEGATIVE_VERDICTS`): chapter, claim, measured value and
+    verdict; "None." when there is none."""
+    rows = ["| chapter | claim | measured | verdict |", "|---|---|---|---|"]
+    for record in chapters:
+        for row in record["claims"]:
+            if row["verdict"] in NEGATIVE_VERDICTS:
+                rows.append(f"| {{doc}}`{record['chapter']}` | {row['claim']} | {measured_text(row)} "
+                            f"| {_verdict_cell(row['verdict'])} |")
+    return "\n".join(rows) if len(rows) > 2 else "None."
+
+
+def wall_time_text(seconds: float) -> str:
+    """A wall time as "7 min 27 s", or "52 s" under a minute."""
+    seconds = int(round(seconds))
+    return f"{seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"{seconds} s"
+
+
+def _load_text(load) -> str:
+    return "—" if load is None else " / ".join(f"{value:.2f}" for value in load)
+
+
+def costs_table(chapters: list) -> str:
+    """A Markdown table of each chapter's cost (:func:`read_chapters`): wall time, load (1, 5
+    and 15 minute averages when it finished), numba cache at its start, and the machine."""
+    if not isinstance(chapters, list) or not all(isinstance(c, dict) and "cost" in c for c in chapters):
+        raise TypeError("`chapters` must be the list that srkmk.read_chapters returns.")
+    rows = ["| chapter | wall time | load (1 / 5 / 15 min) | numba cache | machine |", "|---|---|---|---|---|"]
+    for record in chapters:
+        cost = record["cost"]
+        if cost is None:
+            rows.append(f"| {record['title'] or record['chapter']} | — | — | — | — |")
+            continue
+        rows.append(f"| {record['title'] or record['chapter']} | {wall_time_text(cost['wall_seconds'])} "
+                    f"| {_load_text(cost['load'])} | {cost['numba_cache']} "
+                    f"| {cost['cpu']}, {cost['cores']} cores |")
+    return "\n".join(rows)

@@ -1,0 +1,71 @@
+"""The chapter records behind the reproduction page (srkmk.records): what a chapter writes,
+what the page reads back and renders, and the errors for bad input."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import srkmk as sk
+from srkmk import records
+
+
+def chapter_with_claims(folder):
+    chapter = sk.Chapter("05_underwater_vehicle", folder / "05_underwater_vehicle", title="The AUV")
+    chapter.claim("gEM strong order", "1000 paths", sk.verdict([0.497, 0.522], 0.5), paper=0.5,
+                  measured=0.51, lo=0.497, hi=0.522)
+    chapter.claim("control: $A = 0$", "400 paths", sk.verdict([0.65, 0.72], None, rule="control"),
+                  measured=0.68, lo=0.65, hi=0.72, rule="control", paper="$\\le 1/2$")
+    chapter.claim("gSRK1 keeps $C_1$", "one path", "reproduces", measured=8.0e-15, rule="bound",
+                  paper="to rounding")
+    return chapter
+
+
+def test_chapter_writes_claims_and_cost(tmp_path):
+    chapter = chapter_with_claims(tmp_path)
+    cost = chapter.finish()
+    folder = tmp_path / "05_underwater_vehicle"
+    claims = json.loads((folder / "claims.json").read_text())
+    assert claims == {"chapter": "05_underwater_vehicle", "title": "The AUV", "claims": chapter.claims}
+    assert json.loads((folder / "cost.json").read_text()) == cost
+    assert cost["wall_seconds"] >= 0 and cost["cores"] >= 1 and cost["numba_cache"] in ("cold", "warm", "disabled")
+    (read,) = records.read_chapters(tmp_path)
+    assert read["claims"] == chapter.claims and read["cost"] == cost
+
+
+def test_tables_render_every_row(tmp_path):
+    chapter_with_claims(tmp_path).finish()
+    chapters = records.read_chapters(tmp_path)
+    table = records.claims_table(chapters[0]["claims"]).splitlines()
+    assert table[0] == "| claim | set-up | paper | measured | verdict |"
+    assert table[2] == "| gEM strong order | 1000 paths | 0.5 | 0.510 [0.497, 0.522] | reproduces |"
+    assert table[3].endswith("| 0.680 [0.650, 0.720] | **control fails** |")
+    assert table[4].endswith("| $8.0\\times10^{-15}$ | reproduces |")
+    failures = records.failures_table(chapters).splitlines()
+    assert len(failures) == 3 and "control fails" in failures[2]
+    costs = records.costs_table(chapters).splitlines()
+    assert len(costs) == 3 and costs[2].startswith("| The AUV | ")
+    assert records.wall_time_text(447) == "7 min 27 s" and records.wall_time_text(52.4) == "52 s"
+
+
+def test_bad_input(tmp_path):
+    chapter = sk.Chapter("x", tmp_path / "x")
+    with pytest.raises(ValueError, match="`name`"):
+        sk.Chapter("", tmp_path)
+    with pytest.raises(ValueError, match="`verdict`"):
+        chapter.claim("gEM", "set-up", "consistent", measured=0.5, lo=0.4, hi=0.6)  # not a word of "claim"
+    with pytest.raises(ValueError, match="`rule`"):
+        chapter.claim("gEM", "set-up", "reproduces", rule="typed")
+    with pytest.raises(ValueError, match="order"):
+        chapter.claim("gEM", "set-up", "reproduces", measured=0.5)   # an order needs its interval
+    with pytest.raises(ValueError, match="`lo` and `hi`"):
+        chapter.claim("gEM", "set-up", "reproduces", measured=0.5, lo=0.4, rule="bound")
+    with pytest.raises(ValueError, match="`claim`"):
+        chapter.claim("|C_1|", "set-up", "reproduces", measured=1e-15, rule="bound")
+    with pytest.raises(ValueError, match="`measured`"):
+        chapter.claim("C_1", "set-up", "reproduces", measured=float("nan"), rule="bound")
+    with pytest.raises(ValueError, match="reserved"):
+        sk.save_json(tmp_path, "cost", {})
+    with pytest.raises(ValueError, match="`outputs_root`"):
+        records.read_chapters(tmp_path / "missing")
+    assert chapter.claims == []
