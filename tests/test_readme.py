@@ -1,16 +1,40 @@
-"""The README's Python examples run as written, in order, in one namespace."""
+"""The README's Python examples: each block runs on its own, in a fresh interpreter, as a reader
+would paste it, and the usage examples give the shapes they say."""
 from __future__ import annotations
 
+import json
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), flags=re.S)
+# appended to each block: the shapes of the arrays it defines, as JSON on the last line
+SHAPES = """
+import json as _json, numpy as _np
+print(_json.dumps({_k: list(_v.shape) for _k, _v in dict(globals()).items()
+                   if not _k.startswith("_") and isinstance(_v, _np.ndarray)}))
+"""
 
 
-def test_readme_examples_run():
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
-    assert len(blocks) >= 2
-    namespace: dict = {}
-    for block in blocks:
-        exec(compile(block, str(README), "exec"), namespace)  # noqa: S102 - the README's own code
-    assert namespace["y"].shape == (100, 6) and namespace["x"].shape == (100, 3)
+def test_readme_has_examples():
+    assert len(BLOCKS) >= 2
+
+
+@pytest.mark.parametrize("index", range(len(BLOCKS)))
+def test_readme_block_runs_alone(index, tmp_path):
+    """Each python block runs by itself in a fresh interpreter (no names from earlier blocks)."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+    result = subprocess.run([sys.executable, "-c", BLOCKS[index] + SHAPES], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, f"block {index + 1} of README.md fails on its own:\n{result.stderr[-3000:]}"
+    shapes = json.loads(result.stdout.strip().splitlines()[-1])
+    if "sk.solve" in BLOCKS[index]:
+        assert shapes["y"] == [100, 6], shapes
+    if "sphere_sde" in BLOCKS[index]:
+        assert shapes["x"] == [100, 3], shapes
