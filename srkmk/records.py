@@ -265,14 +265,14 @@ def claims_table(claims: list) -> str:
 
 def failures_table(chapters: list) -> str:
     """A Markdown table of every claim row of ``chapters`` (:func:`read_chapters`) whose verdict
-    says the claim failed (:data:`NEGATIVE_VERDICTS`): chapter, claim, measured value and
+    says the claim failed (:data:`NEGATIVE_VERDICTS`): chapter, claim, set-up, measured value and
     verdict; "None." when there is none."""
-    rows = ["| chapter | claim | measured | verdict |", "|---|---|---|---|"]
+    rows = ["| chapter | claim | set-up | measured | verdict |", "|---|---|---|---|---|"]
     for record in chapters:
         for row in record["claims"]:
             if row["verdict"] in NEGATIVE_VERDICTS:
-                rows.append(f"| {{doc}}`{record['chapter']}` | {row['claim']} | {measured_text(row)} "
-                            f"| {_verdict_cell(row['verdict'])} |")
+                rows.append(f"| {{doc}}`{record['chapter']}` | {row['claim']} | {row['setup']} "
+                            f"| {measured_text(row)} | {_verdict_cell(row['verdict'])} |")
     return "\n".join(rows) if len(rows) > 2 else "None."
 
 

@@ -42,7 +42,7 @@ def test_tables_render_every_row(tmp_path):
     assert table[3].endswith("| 0.680 [0.650, 0.720] | **control fails** |")
     assert table[4].endswith("| $8.0\\times10^{-15}$ | reproduces |")
     failures = records.failures_table(chapters).splitlines()
-    assert len(failures) == 3 and "control fails" in failures[2]
+    assert len(failures) == 3 and failures[2].endswith("| 400 paths | 0.680 [0.650, 0.720] | **control fails** |")
     costs = records.costs_table(chapters).splitlines()
     assert len(costs) == 3 and costs[2].startswith("| The AUV | ")
     assert records.wall_time_text(447) == "7 min 27 s" and records.wall_time_text(52.4) == "52 s"
