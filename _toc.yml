@@ -9,5 +9,5 @@ chapters:
   - file: notebooks/05_underwater_vehicle
   - file: notebooks/06_several_noises
   - file: notebooks/07_weak_convergence
-  - file: book/reproduction
+  - file: notebooks/99_reproduction   # last: it reads every chapter's records
   - file: book/bibliography

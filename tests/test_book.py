@@ -5,8 +5,10 @@ The book is built once per module (``book_build``). The tests check that the bui
 that no built page loads a script, stylesheet or preload from the network (the book must read
 right offline: MathJax is served from ``_static/mathjax``); that the paper's two figures are the
 book's only numbered figures, "Figure 1" and "Figure 2" in chapter 5; that there is no empty
-index page; and that tables fit a 1280 px page. The source checks (code width, length of the
-code cells a reader sees) need no build."""
+index page; that tables fit a 1280 px page; that the prose has no plain-text exponents, escaped
+underscores or Python reprs outside math and code; and that the reproduction page lists every
+verdict the chapters recorded, row for row, and every verdict their tables show. The source
+checks (code width, length of the code cells a reader sees) need no build."""
 from __future__ import annotations
 
 import json
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT
+from conftest import REPRODUCTION, ROOT
 
 REMOTE_PREFIXES = ("http:", "https:", "//")
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
@@ -114,19 +116,18 @@ def test_book_builds_without_warnings(book_build, run_notebook):
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
     for name in run_notebook.names():
         assert (book_build.html / "notebooks" / f"{name}.html").exists()
-    assert (book_build.html / "book" / "reproduction.html").exists()
 
 
 def test_book_loads_no_remote_scripts(book_html):
     pages = sorted(book_html.rglob("*.html"))
-    assert (book_html / "book" / "reproduction.html") in pages, f"no built book in {book_html}"
+    assert (book_html / "notebooks" / f"{REPRODUCTION}.html") in pages, f"no built book in {book_html}"
     assert remote_assets(book_html) == []
     # MathJax is there, and served from the book itself
     mathjax = [
         (page, url) for page in pages for tag, url in page_assets(page)
         if tag == "script" and "mathjax" in url.lower()
     ]
-    assert any(page.name == "reproduction.html" for page, _ in mathjax), "reproduction.html loads no MathJax"
+    assert any(page.stem == REPRODUCTION for page, _ in mathjax), "the reproduction page loads no MathJax"
     for page, url in mathjax:
         assert (page.parent / url.split("?")[0]).is_file(), f"{page.relative_to(book_html)}: {url} missing"
 
@@ -176,10 +177,9 @@ def test_paper_figures_carry_the_paper_numbers(book_html):
     for n in (1, 2):
         caption = re.search(rf'caption-number">Figure {n} </span><span class="caption-text">([^<]*)', html)
         assert caption and re.match(rf"\(the paper[’']s Figure {n}\)", caption.group(1)), n
-    reproduction = (book_html / "book" / "reproduction.html").read_text(encoding="utf-8")
+    reproduction = (book_html / "notebooks" / f"{REPRODUCTION}.html").read_text(encoding="utf-8")
     for n in (1, 2):   # cross-references resolve to the same names
-        assert re.search(rf'href="\.\./notebooks/05_underwater_vehicle\.html#[^"]*"><span[^>]*>Figure {n}<',
-                         reproduction), n
+        assert re.search(rf'href="05_underwater_vehicle\.html#[^"]*"><span[^>]*>Figure {n}<', reproduction), n
 
 
 def test_no_empty_index_page(book_html):
@@ -237,6 +237,236 @@ def test_notebooks_cite_what_readers_have(notebook):
 
 def test_one_build_command():
     """The reproduction page gives the one build command, with -W, and no other."""
-    text = (ROOT / "book" / "reproduction.md").read_text(encoding="utf-8")
+    cells = json.loads((ROOT / "notebooks" / f"{REPRODUCTION}.ipynb").read_text(encoding="utf-8"))["cells"]
+    text = "".join("".join(cell["source"]) for cell in cells if cell["cell_type"] == "markdown")
     commands = re.findall(r"jupyter-book build[^`\n]*", text)
     assert commands and all(c.strip() == "jupyter-book build . -W" for c in commands), commands
+
+
+# --- the text a reader sees, outside math and code ------------------------------------------------
+
+VOID_TAGS = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track", "wbr"}
+SKIPPED_TAGS = {"script", "style", "pre", "code", "head", "svg"}
+# plain-text exponents and escapes that mean a symbol was not written as MyST math
+PLAIN_MARKUP = (r"\_", "^-", "^{")
+# Python reprs: dicts and lists of strings, numpy scalars and arrays, lists of three or more integers
+PYTHON_REPR = re.compile(r"\{\s*['\"][^'\"]*['\"]\s*:|\[\s*'[^']*'\s*[,\]]|\b(?:array|np\.\w+)\(|\[\d+(?:, \d+){2,}\]")
+
+
+class _TextCollector(HTMLParser):
+    """The text of a page outside math (``class="math ..."``), code, scripts and styles."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.parts: list[str] = []
+        self._skip = 0   # depth inside a skipped element
+
+    def handle_starttag(self, tag, attrs):
+        if tag in VOID_TAGS:
+            return
+        classes = (dict(attrs).get("class") or "").split()
+        if self._skip or tag in SKIPPED_TAGS or "math" in classes:
+            self._skip += 1
+
+    def handle_endtag(self, tag):
+        if tag not in VOID_TAGS and self._skip:
+            self._skip -= 1
+
+    def handle_data(self, data):
+        if not self._skip:
+            self.parts.append(data)
+
+
+def page_text(page: Path) -> str:
+    """The text a reader sees on ``page`` outside math and code, whitespace collapsed."""
+    collector = _TextCollector()
+    collector.feed(page.read_text(encoding="utf-8"))
+    return " ".join(" ".join(collector.parts).split())
+
+
+def test_page_text_skips_math_and_code():
+    """The checker itself, on a hand-written page (no book build needed)."""
+    page = ('<html><head><title>t</title></head><body><p>Δ = <span class="math notranslate">\\(2^{-8}\\)</span>'
+            ' and <code>sk.mr_terms</code><br>ok</p><pre>h = 2^-5</pre>'
+            '<div class="math">\\[x_{1}^{-1}\\]</div><p>plain 2^-8</p></body></html>')
+    collector = _TextCollector()
+    collector.feed(page)
+    text = " ".join(" ".join(collector.parts).split())
+    assert text == "Δ = and ok plain 2^-8"
+    assert PYTHON_REPR.search("{'EM': 0, 'SRI2': 1}") and PYTHON_REPR.search("['a', 'b']")
+    assert PYTHON_REPR.search("levels [3, 4, 5]") and not PYTHON_REPR.search("0.712 [0.561, 0.896]")
+
+
+def book_pages(book_html: Path) -> list[Path]:
+    pages = [p for p in sorted(book_html.rglob("*.html")) if p.name not in ("search.html",)]
+    assert pages, f"no pages in {book_html}"
+    return pages
+
+
+def test_symbols_are_math_in_the_text(book_html):
+    """No escaped underscore and no plain exponent (``^-``, ``^{``) outside math and code: every
+    symbol in prose, captions, tables and headings is MyST math."""
+    found = [(page.relative_to(book_html).as_posix(), text[max(0, i - 40):i + 40])
+             for page in book_pages(book_html) for text in [page_text(page)]
+             for mark in PLAIN_MARKUP for i in [m.start() for m in re.finditer(re.escape(mark), text)]]
+    assert found == []
+
+
+def test_no_python_reprs_in_the_text(book_html):
+    """No Python dict, list, array or numpy-scalar repr in prose, captions or tables."""
+    found = [(page.relative_to(book_html).as_posix(), m.group(0), text[max(0, m.start() - 40):m.end() + 40])
+             for page in book_pages(book_html) for text in [page_text(page)] for m in PYTHON_REPR.finditer(text)]
+    assert found == []
+
+
+# --- the reproduction page against the chapters' records -----------------------------------------
+
+class _TableCollector(HTMLParser):
+    """Every table of a page as a list of rows, each a list of cell texts (math kept as text)."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.tables: list[list[list[str]]] = []
+        self._cell: list[str] | None = None
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "table":
+            self.tables.append([])
+        elif tag == "tr" and self.tables:
+            self.tables[-1].append([])
+        elif tag in ("td", "th") and self.tables:
+            self._cell = []
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th") and self._cell is not None:
+            self.tables[-1][-1].append(" ".join("".join(self._cell).split()))
+            self._cell = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
+
+
+def page_tables(page: Path) -> list[list[list[str]]]:
+    collector = _TableCollector()
+    collector.feed(page.read_text(encoding="utf-8"))
+    return collector.tables
+
+
+def rendered(text: str) -> str:
+    """Text as Sphinx renders MyST markdown, for comparison: math delimiters, bold and code
+    markers dropped, typographic quotes made plain, whitespace collapsed."""
+    for old, new in (("\\(", ""), ("\\)", ""), ("$", ""), ("**", ""), ("`", ""), ("’", "'"), ("‘", "'"),
+                     ("“", '"'), ("”", '"')):
+        text = text.replace(old, new)
+    return " ".join(text.split())
+
+
+def interval_text(measured: float, lo: float, hi: float) -> str:
+    return f"{measured:.3f} [{lo:.3f}, {hi:.3f}]"
+
+
+def expected_cells(row: dict) -> list[str]:
+    """The five cells the reproduction page must show for one claims.json row, written out here
+    independently of srkmk.records."""
+    def plain(value):
+        return "—" if value is None else (value if isinstance(value, str) else f"{value:g}")
+
+    measured = row["measured"]
+    if isinstance(measured, float) and row["lo"] is not None:
+        measured = interval_text(measured, row["lo"], row["hi"])
+    elif isinstance(measured, float) and row["rule"] == "bound":
+        mantissa, exponent = f"{measured:.1e}".split("e")
+        measured = "0" if measured == 0 else f"{mantissa}\\times10^{{{int(exponent)}}}"
+    elif isinstance(measured, float):
+        measured = f"{measured:.3f}"
+    return [rendered(plain(v)) for v in (row["claim"], row["setup"], row["paper"], measured, row["verdict"])]
+
+
+def chapter_records(run_notebook) -> dict:
+    """chapter name -> its claims.json, for every chapter the CI book ran."""
+    records = {}
+    for name in run_notebook.chapters():
+        path = run_notebook.root / "outputs" / name / "claims.json"
+        if path.is_file():
+            records[name] = json.loads(path.read_text())
+    return records
+
+
+def toc_chapters() -> list[str]:
+    """The notebooks the book's table of contents lists, but the reproduction page."""
+    names = re.findall(r"^\s*-\s*file:\s*notebooks/(\S+)", (ROOT / "_toc.yml").read_text(), flags=re.M)
+    return [name for name in names if name != REPRODUCTION]
+
+
+def test_every_chapter_records_its_verdicts(book_build, run_notebook):
+    """Every chapter in the table of contents wrote claims.json and cost.json with at least one
+    claim, and the reproduction page is last in the table of contents."""
+    names = re.findall(r"^\s*-\s*file:\s*(\S+)", (ROOT / "_toc.yml").read_text(), flags=re.M)
+    assert names[-2:] == [f"notebooks/{REPRODUCTION}", "book/bibliography"], names
+    assert sorted(toc_chapters()) == run_notebook.chapters()
+    records = chapter_records(run_notebook)
+    missing = [name for name in toc_chapters() if name not in records]
+    assert missing == [], f"chapters without claims.json: {missing}"
+    for name, record in records.items():
+        assert record["chapter"] == name and record["claims"], name
+        cost = json.loads((run_notebook.root / "outputs" / name / "cost.json").read_text())
+        assert cost["wall_seconds"] > 0 and cost["cores"] >= 1 and cost["cpu"], name
+        assert cost["numba_cache"] in ("cold", "warm", "disabled"), name
+
+
+def test_reproduction_rows_equal_the_chapters_records(book_build, run_notebook):
+    """The reproduction page's claims tables are the chapters' claims.json, row for row and in
+    order, and its own JSON holds the same rows."""
+    records = chapter_records(run_notebook)
+    assert records, "no chapter wrote claims.json"
+    expected = [expected_cells(row) for name in sorted(records) for row in records[name]["claims"]]
+    page = book_build.html / "notebooks" / f"{REPRODUCTION}.html"
+    header = ["claim", "set-up", "paper", "measured", "verdict"]
+    tables = [t for t in page_tables(page) if t and t[0] == header]
+    shown = [[rendered(cell) for cell in row] for table in tables for row in table[1:]]
+    assert shown == expected
+    own = json.loads((run_notebook.root / "outputs" / REPRODUCTION / "reproduction.json").read_text())
+    assert [{k: v for k, v in row.items() if k != "chapter"} for row in own["claims"]] == \
+        [row for name in sorted(records) for row in records[name]["claims"]]
+    assert own["missing"] == []
+    # the list of what does not reproduce: every row with a negative verdict, in order
+    negative = {"does not reproduce", "control fails", "inconsistent"}
+    failed = [[cells[0], cells[1], cells[3], cells[4]] for cells in expected if cells[4] in negative]
+    failures = [t for t in page_tables(page)
+                if t and t[0] == ["chapter", "claim", "set-up", "measured", "verdict"]]
+    assert len(failures) == (1 if failed else 0)
+    assert [[rendered(c) for c in row[1:]] for table in failures for row in table[1:]] == failed
+
+
+ORDER_CELL = re.compile(r"(-?\d+\.\d{3}) \[(-?\d+\.\d{3}), (-?\d+\.\d{3})\](?:, (.+))?$")
+VERDICT_WORDS = {"reproduces", "does not reproduce", "inconclusive", "control holds", "control fails",
+                 "consistent", "inconsistent"}
+
+
+def shown_verdicts(page: Path) -> list[tuple[str, str]]:
+    """(order with interval, verdict) for every table row of a chapter that shows both, either
+    in one cell ("0.505 [0.492, 0.518], consistent") or in an interval cell and a verdict cell."""
+    pairs = []
+    for table in page_tables(page):
+        for row in table[1:]:
+            verdicts = [rendered(c) for c in row if rendered(c) in VERDICT_WORDS]
+            for cell in row:
+                m = ORDER_CELL.match(rendered(cell))
+                if m and m.group(4) in VERDICT_WORDS:
+                    pairs.append((m.group(0).rsplit(", ", 1)[0], m.group(4)))
+                elif m and m.group(4) is None and len(verdicts) == 1:
+                    pairs.append((m.group(0), verdicts[0]))
+    return pairs
+
+
+def test_every_verdict_a_chapter_shows_is_recorded(book_build, run_notebook):
+    """Every order-and-verdict pair in a chapter's tables is one of the chapter's claims.json rows,
+    so no verdict a chapter computes and shows is missing from the reproduction page."""
+    records = chapter_records(run_notebook)
+    assert records, "no chapter wrote claims.json"
+    for name, record in records.items():
+        recorded = {(interval_text(r["measured"], r["lo"], r["hi"]), r["verdict"])
+                    for r in record["claims"] if isinstance(r["measured"], float) and r["lo"] is not None}
+        shown = shown_verdicts(book_build.html / "notebooks" / f"{name}.html")
+        assert [pair for pair in shown if pair not in recorded] == [], name
