@@ -63,18 +63,18 @@ def scheme(study, label):
 
 
 def test_outputs_exist(out):
-    for name in ("orders.png", "controls.png", "cost.png", "convergence.json", "brackets.json",
-                 "invariants.json", "cost.json", "blowup.json", "refcheck.json"):
+    for name in ("orders.png", "controls.png", "area_cost.png", "convergence.json", "brackets.json",
+                 "invariants.json", "area_cost.json", "blowup.json", "refcheck.json"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
 
 
 def test_every_figure_has_its_numbers(out, conv):
     """Each figure's JSON beside it (sk.save_figure) holds the numbers the figure shows."""
-    for figure in ("orders", "controls", "cost"):
+    for figure in ("orders", "controls", "area_cost"):
         assert (out / f"{figure}.png").is_file() and (out / f"{figure}.json").is_file(), figure
     assert read_json(out, "orders.json") == conv["orders"]
     assert read_json(out, "controls.json") == conv["controls"]
-    cost = read_json(out, "cost.json")
+    cost = read_json(out, "area_cost.json")
     assert len(cost["rows"]) == len(cost["area_share_of_solve"]) > 0
 
 
@@ -169,7 +169,7 @@ def test_invariants(out):
 
 
 def test_cost(out):
-    data = read_json(out, "cost.json")
+    data = read_json(out, "area_cost.json")
     for row in data["rows"]:
         assert row["n_m2"] == sk.mr_terms(2, row["h"]) and row["n_m3"] == sk.mr_terms(3, row["h"])
         assert all(row[key] > 0 for key in ("sample_areas=False", "sample_areas=True",
