@@ -240,6 +240,11 @@ class StudyRecord:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    @property
+    def verdicts(self) -> dict:
+        """label -> each scheme's :attr:`SchemeRecord.verdict`."""
+        return {label: res.verdict for label, res in self.schemes.items()}
+
     def table(self, claims: dict | None = None) -> str:
         """A Markdown table: scheme, claimed order, fitted order [95% CI] (:func:`format_order`),
         the study's own columns and the :func:`verdict` (``claims`` maps scheme labels to the
@@ -268,7 +273,7 @@ class StudyRecord:
             if slopes and ok.any():
                 anchor = np.flatnonzero(ok)[0]
                 ax.plot(dt, err[anchor] * (dt / dt[anchor]) ** res.expected, ":", color=line.get_color(), lw=1)
-        title = self.order_label + (" (dotted: tableau's order)" if slopes else "")
+        title = self.order_label + ("\ndotted: slope of the tableau's order" if slopes else "")
         return log_axes(ax, self.error_label, title, legend)
 
 

@@ -89,6 +89,22 @@ class WeakStudy(StudyRecord):
     order_label = "fitted weak order (hollow: not resolved)"
 
 
+def identity(y: np.ndarray) -> np.ndarray:
+    """φ(y) = y: every entry of the state (paths, *state_shape), so E φ is the mean state."""
+    return y
+
+
+@dataclass(frozen=True)
+class Component:
+    """φ(y) = y[:, index]^power for states (paths, d): one component as a (paths, 1) array."""
+
+    index: int
+    power: int = 1
+
+    def __call__(self, y: np.ndarray) -> np.ndarray:
+        return y[:, self.index:self.index + 1] ** self.power
+
+
 class _WeakReduce:
     """Per chunk, the statistics of the per-path differences each level's error is the mean of."""
 
