@@ -14,6 +14,8 @@ The flat public namespace; see the modules for details:
 * :mod:`srkmk.convergence` — strong-convergence studies with error bars
 * :mod:`srkmk.ensemble` — chunks on executors and dask clusters; exact expectations
 * :mod:`srkmk.weak` — weak-convergence studies with Monte Carlo error bars
+* :mod:`srkmk.weak_checks` — exact weak errors by quadrature; the cost of a weak accuracy
+* :mod:`srkmk.scaling` — a study on local dask clusters: bit-identity, CPU time, load
 * :mod:`srkmk.models` — the underwater vehicle of Sec. 4; Brownian motion on S²
 * :mod:`srkmk.records` — figures saved with the numbers they show (JSON)
 """
