@@ -109,12 +109,24 @@ def scaling_summary(runs: dict, workers: int) -> dict:
 
 
 def scaling_caveat(summary: dict) -> str:
-    """One sentence on how far the efficiency of :func:`scaling_summary` can be trusted here."""
+    """One sentence on how far the efficiency of :func:`scaling_summary` can be trusted here.
+
+    The load average counts the workers themselves; a load above the number of cores means
+    that other processes competed with them. On two cores or fewer the workers fill the
+    machine, so any other load shows in the wall time.
+    """
     cores, load = summary["cores"], summary["load_max"]
-    where = f"{cores} core" + "s" * (cores > 1) + ("" if load is None else f" at a load average of up to {load:.1f}")
-    if load is not None and load + 1 > cores or cores <= 2:
-        return (f"This ran on {where}: other processes competed with the workers for the cores, so this "
-                "efficiency says little about the library; compare the CPU times instead.")
+    where = f"{cores} core" + "s" * (cores > 1)
+    if load is None:
+        return (f"This ran on {where}, and the load average is unknown here, so the efficiency cannot "
+                "be told apart from competition by other processes; compare the CPU times instead.")
+    where += f" at a load average of up to {load:.1f}"
+    if load > cores:
+        return (f"This ran on {where}, more than the cores: other processes competed with the workers, "
+                "so this efficiency says little about the library; compare the CPU times instead.")
+    if cores <= 2:
+        return (f"This ran on {where}: on two cores the workers fill the machine and any other load "
+                "shows in the wall time, so this efficiency says little; compare the CPU times instead.")
     return f"This ran on {where}, with cores to spare, so the efficiency is the library's."
 
 

@@ -10,7 +10,7 @@ noise-free test problems (chapter 7):
 * geometric Brownian motion dX = aX dt + bX dW, X_0 = 1 (:func:`gbm_weak_error`), whose step
   is X_{n+1} = R X_n, against E X(t)^p = exp((pa + p(p−1)b²/2) t);
 * the nonlinear SDE dX = −a² sin X cos³X dt + a cos²X dW with X(t) = arctan(aW_t + tan X_0)
-  (Kloeden & Platen 1992, Eq. (4.4.40)), one step (:func:`arctan_one_step_errors`),
+  (Kloeden & Platen 1992, Sec. 4.4), one step (:func:`arctan_one_step_errors`),
 
 and the cost model that turns a measured error constant into the work for a weak accuracy ε
 (:func:`cost_plan`).

@@ -109,6 +109,8 @@ def test_scaling_summary_and_caveat():
     assert summary["load_max"] == 4.0
     loaded = scaling.scaling_caveat({**summary, "cores": 2})
     assert "2 cores" in loaded and "4.0" in loaded and "says little" in loaded
+    assert "says little" in scaling.scaling_caveat({**summary, "cores": 2, "load_max": 1.5})
+    assert "unknown" in scaling.scaling_caveat({**summary, "load_max": None})
     quiet = scaling.scaling_caveat({**summary, "cores": 16, "load_max": 1.0})
     assert "the library's" in quiet
     assert "| dask, 2 workers | 2 | 6.0 s | 10.0 s | 3.5 → 4.0 | 1.67 |" in scaling.scaling_table(RUNS)
