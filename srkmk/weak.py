@@ -76,7 +76,7 @@ class WeakConvergence(SchemeRecord):
         return np.minimum(np.array(self.half_widths), 0.999 * err), np.array(self.resolved, dtype=bool)
 
     def cells(self) -> dict:
-        return {"levels fitted": f"{sum(self.resolved)} of {len(self.resolved)}"}
+        return {"levels resolved": f"{sum(self.resolved)} of {len(self.resolved)}"}
 
 
 @dataclass
