@@ -116,3 +116,27 @@ def test_statistics_merge_equals_the_sum_in_any_order():
     assert merged[0] == chunks[0][0] + chunks[1][0] + chunks[2][0] + chunks[3][0]
     with pytest.raises(ValueError, match="`parts`"):
         Statistics.merge([])
+
+
+def _auv_study(**kw):
+    return sk.strong_convergence(sk.auv_sde(), sk.initial_value(), 1.0, {"gSRK1.5": sk.Solver("SRIW1")}, [3, 4],
+                                 sk.Solver("SRIW1", form="ambient"), 6, n_paths=100, seed=2022, n_bootstrap=100, **kw)
+
+
+def test_strong_convergence_records_the_warnings_it_would_show():
+    import warnings
+
+    with warnings.catch_warnings(record=True) as shown:
+        warnings.simplefilter("always", RuntimeWarning)
+        plain = _auv_study()
+    study = _auv_study(record_warnings=True)
+    shown = [w for w in shown if issubclass(w.category, RuntimeWarning)]
+    assert plain.warnings is None
+    assert sum(study.warnings.values()) == len(shown)
+    assert study.to_dict()["schemes"] == plain.to_dict()["schemes"]
+    summary = study.warning_summary()
+    assert "^{" not in summary
+    if shown:
+        assert summary.startswith(f"{len(shown)} RuntimeWarnings") and "dexp⁻¹" in summary
+    else:
+        assert summary == "no RuntimeWarnings"
