@@ -230,9 +230,12 @@ def measured_text(row: dict) -> str:
 
 
 def _scientific(value: float) -> str:
-    """``value`` as MyST math, e.g. ``$8.0\\times10^{-15}$``."""
+    """``value`` as MyST math, e.g. ``$8.0\\times10^{-15}$``; plainly (``2``, ``0.045``) between
+    0.01 and 1000."""
     if value == 0:
         return "$0$"
+    if 1e-2 <= abs(value) < 1e3:
+        return f"{value:.3g}"
     mantissa, exponent = f"{value:.1e}".split("e")
     return f"${mantissa}\\times10^{{{int(exponent)}}}$"
 
@@ -247,8 +250,8 @@ def _verdict_cell(verdict: str) -> str:
     return f"**{verdict}**" if verdict in NEGATIVE_VERDICTS else verdict
 
 
-#: Columns of :func:`claims_table`.
-CLAIM_COLUMNS = ("claim", "set-up", "paper", "measured", "verdict")
+#: Columns of :func:`claims_table`: the set-up, the longest, comes last.
+CLAIM_COLUMNS = ("claim", "paper", "measured", "verdict", "set-up")
 
 
 def claims_table(claims: list) -> str:
@@ -258,21 +261,30 @@ def claims_table(claims: list) -> str:
         raise TypeError(f"`claims` must be a list of claim rows (dicts), got {type(claims).__name__}.")
     rows = ["| " + " | ".join(CLAIM_COLUMNS) + " |", "|" + "---|" * len(CLAIM_COLUMNS)]
     for row in claims:
-        cells = (row["claim"], row["setup"], _cell(row["paper"]), measured_text(row), _verdict_cell(row["verdict"]))
+        cells = (row["claim"], _cell(row["paper"]), _unbroken(measured_text(row)), _verdict_cell(row["verdict"]),
+                 row["setup"])
         rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
 
+def _unbroken(text: str) -> str:
+    """An order with its interval kept on one line (no-break spaces), so that narrow table
+    columns do not split "0.510 [0.497, 0.522]" over three lines."""
+    return text.replace(" ", "\u00a0") if text[:1] in "-0123456789" and "[" in text else text
+
+
 def failures_table(chapters: list) -> str:
     """A Markdown table of every claim row of ``chapters`` (:func:`read_chapters`) whose verdict
-    says the claim failed (:data:`NEGATIVE_VERDICTS`): chapter, claim, set-up, measured value and
-    verdict; "None." when there is none."""
-    rows = ["| chapter | claim | set-up | measured | verdict |", "|---|---|---|---|---|"]
+    says the claim failed (:data:`NEGATIVE_VERDICTS`): the chapter's number (a link), claim,
+    measured value, verdict and set-up; "None." when there is none."""
+    rows = ["| chapter | claim | measured | verdict | set-up |", "|---|---|---|---|---|"]
     for record in chapters:
+        number = record["chapter"].split("_", 1)[0].lstrip("0") or record["chapter"]
         for row in record["claims"]:
             if row["verdict"] in NEGATIVE_VERDICTS:
-                rows.append(f"| {{doc}}`{record['chapter']}` | {row['claim']} | {row['setup']} "
-                            f"| {measured_text(row)} | {_verdict_cell(row['verdict'])} |")
+                rows.append(f"| {{doc}}`{number} <{record['chapter']}>` | {row['claim']} "
+                            f"| {_unbroken(measured_text(row))} | {_verdict_cell(row['verdict'])} "
+                            f"| {row['setup']} |")
     return "\n".join(rows) if len(rows) > 2 else "None."
 
 

@@ -247,8 +247,9 @@ def test_one_build_command():
 
 VOID_TAGS = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track", "wbr"}
 SKIPPED_TAGS = {"script", "style", "pre", "code", "head", "svg"}
-# plain-text exponents and escapes that mean a symbol was not written as MyST math
-PLAIN_MARKUP = (r"\_", "^-", "^{")
+# plain-text exponents and escapes that mean a symbol was not written as MyST math, and dollar
+# signs that mean math was not parsed (e.g. glued Markdown without the myst format)
+PLAIN_MARKUP = (r"\_", "^-", "^{", "$")
 # Python reprs: dicts and lists of strings, numpy scalars and arrays, lists of three or more integers
 PYTHON_REPR = re.compile(r"\{\s*['\"][^'\"]*['\"]\s*:|\[\s*'[^']*'\s*[,\]]|\b(?:array|np\.\w+)\(|\[\d+(?:, \d+){2,}\]")
 
@@ -304,8 +305,8 @@ def book_pages(book_html: Path) -> list[Path]:
 
 
 def test_symbols_are_math_in_the_text(book_html):
-    """No escaped underscore and no plain exponent (``^-``, ``^{``) outside math and code: every
-    symbol in prose, captions, tables and headings is MyST math."""
+    """No escaped underscore, no plain exponent (``^-``, ``^{``) and no unparsed ``$`` outside math
+    and code: every symbol in prose, captions, tables and headings is MyST math."""
     found = [(page.relative_to(book_html).as_posix(), text[max(0, i - 40):i + 40])
              for page in book_pages(book_html) for text in [page_text(page)]
              for mark in PLAIN_MARKUP for i in [m.start() for m in re.finditer(re.escape(mark), text)]]
@@ -367,8 +368,8 @@ def interval_text(measured: float, lo: float, hi: float) -> str:
 
 
 def expected_cells(row: dict) -> list[str]:
-    """The five cells the reproduction page must show for one claims.json row, written out here
-    independently of srkmk.records."""
+    """The five cells the reproduction page must show for one claims.json row (claim, paper,
+    measured, verdict, set-up), written out here independently of srkmk.records."""
     def plain(value):
         return "—" if value is None else (value if isinstance(value, str) else f"{value:g}")
 
@@ -377,10 +378,11 @@ def expected_cells(row: dict) -> list[str]:
         measured = interval_text(measured, row["lo"], row["hi"])
     elif isinstance(measured, float) and row["rule"] == "bound":
         mantissa, exponent = f"{measured:.1e}".split("e")
-        measured = "0" if measured == 0 else f"{mantissa}\\times10^{{{int(exponent)}}}"
+        measured = ("0" if measured == 0 else f"{measured:.3g}" if 1e-2 <= abs(measured) < 1e3
+                    else f"{mantissa}\\times10^{{{int(exponent)}}}")
     elif isinstance(measured, float):
         measured = f"{measured:.3f}"
-    return [rendered(plain(v)) for v in (row["claim"], row["setup"], row["paper"], measured, row["verdict"])]
+    return [rendered(plain(v)) for v in (row["claim"], row["paper"], measured, row["verdict"], row["setup"])]
 
 
 def chapter_records(run_notebook) -> dict:
@@ -422,7 +424,7 @@ def test_reproduction_rows_equal_the_chapters_records(book_build, run_notebook):
     assert records, "no chapter wrote claims.json"
     expected = [expected_cells(row) for name in sorted(records) for row in records[name]["claims"]]
     page = book_build.html / "notebooks" / f"{REPRODUCTION}.html"
-    header = ["claim", "set-up", "paper", "measured", "verdict"]
+    header = ["claim", "paper", "measured", "verdict", "set-up"]
     tables = [t for t in page_tables(page) if t and t[0] == header]
     shown = [[rendered(cell) for cell in row] for table in tables for row in table[1:]]
     assert shown == expected
@@ -432,9 +434,9 @@ def test_reproduction_rows_equal_the_chapters_records(book_build, run_notebook):
     assert own["missing"] == []
     # the list of what does not reproduce: every row with a negative verdict, in order
     negative = {"does not reproduce", "control fails", "inconsistent"}
-    failed = [[cells[0], cells[1], cells[3], cells[4]] for cells in expected if cells[4] in negative]
+    failed = [[cells[0], cells[2], cells[3], cells[4]] for cells in expected if cells[3] in negative]
     failures = [t for t in page_tables(page)
-                if t and t[0] == ["chapter", "claim", "set-up", "measured", "verdict"]]
+                if t and t[0] == ["chapter", "claim", "measured", "verdict", "set-up"]]
     assert len(failures) == (1 if failed else 0)
     assert [[rendered(c) for c in row[1:]] for table in failures for row in table[1:]] == failed
 

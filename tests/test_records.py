@@ -37,12 +37,15 @@ def test_tables_render_every_row(tmp_path):
     chapter_with_claims(tmp_path).finish()
     chapters = records.read_chapters(tmp_path)
     table = records.claims_table(chapters[0]["claims"]).splitlines()
-    assert table[0] == "| claim | set-up | paper | measured | verdict |"
-    assert table[2] == "| gEM strong order | 1000 paths | 0.5 | 0.510 [0.497, 0.522] | reproduces |"
-    assert table[3].endswith("| 0.680 [0.650, 0.720] | **control fails** |")
-    assert table[4].endswith("| $8.0\\times10^{-15}$ | reproduces |")
+    assert table[0] == "| claim | paper | measured | verdict | set-up |"
+    nbsp = "\u00a0"   # an order and its interval stay on one line
+    assert table[2] == f"| gEM strong order | 0.5 | 0.510 [0.497,{nbsp}0.522] | reproduces | 1000 paths |".replace(
+        "0.510 [", f"0.510{nbsp}[")
+    assert table[3].endswith(f"| 0.680{nbsp}[0.650,{nbsp}0.720] | **control fails** | 400 paths |")
+    assert table[4].endswith("| $8.0\\times10^{-15}$ | reproduces | one path |")
     failures = records.failures_table(chapters).splitlines()
-    assert len(failures) == 3 and failures[2].endswith("| 400 paths | 0.680 [0.650, 0.720] | **control fails** |")
+    assert len(failures) == 3 and failures[2].startswith("| {doc}`5 <05_underwater_vehicle>` | control")
+    assert failures[2].endswith(f"| 0.680{nbsp}[0.650,{nbsp}0.720] | **control fails** | 400 paths |")
     costs = records.costs_table(chapters).splitlines()
     assert len(costs) == 3 and costs[2].startswith("| The AUV | ")
     assert records.wall_time_text(447) == "7 min 27 s" and records.wall_time_text(52.4) == "52 s"
