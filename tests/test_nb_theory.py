@@ -122,3 +122,17 @@ def test_uncorrected_errors_plateau(ito):
         assert r["errors"][-1] > 0.5 * r["errors"][0], (label, r["errors"])
         assert r["order"] < 0.25, (label, r["order"])
         assert r["errors"][-1] > 3 * corrected[label]["errors"][-1], label
+
+
+def test_every_verdict_is_recorded_for_the_reproduction_page(out, ito):
+    """Six orders, each judged against the paper's claim (rule "claim"), are in claims.json
+    with the study's order, interval and verdict; the chapter's cost is recorded too."""
+    from srkmk import verdict
+
+    claims = read_json(out, "claims.json")["claims"]
+    assert len(claims) == len(ito["schemes"]) == 6
+    recorded = {(c["measured"], c["lo"], c["hi"], c["verdict"]) for c in claims}
+    for r in ito["schemes"].values():
+        assert r["rule"] == "claim"
+        assert (r["order"], *r["order_ci"], verdict(r["order_ci"], r["expected"])) in recorded
+    assert read_json(out, "cost.json")["chapter"] == "01_theory"

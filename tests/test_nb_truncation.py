@@ -84,3 +84,18 @@ def test_gsrk15_q1_loses_order(result):
     assert q1["order"] < q2["order"] - 0.15, (q1["order"], q2["order"])
     assert q1["order_ci"][1] < closed["order_ci"][0], (q1["order_ci"], closed["order_ci"])
     assert result["fine_orders"]["gSRK1.5 q=1"] < q2["order"] - 0.15
+
+
+def test_every_verdict_is_recorded_for_the_reproduction_page(result, run_notebook):
+    """Twelve orders in claims.json: Theorem 3.2's claim (rule "claim") where q ≥ 2γ − 2 or the
+    closed form, the tableau's order (rule "tableau") for gSRK1.5 with q = 0."""
+    from srkmk import verdict
+
+    claims = read_json(run_notebook("02_truncation"), "claims.json")["claims"]
+    assert len(claims) == len(result["schemes"]) == 12
+    by_order = {(c["measured"], c["lo"], c["hi"]): c for c in claims}
+    for key, r in result["schemes"].items():
+        row = by_order[(r["order"], *r["order_ci"])]
+        below = r["q"] is not None and r["q"] < 2 * r["expected"] - 2
+        assert row["rule"] == ("tableau" if below else "claim"), key
+        assert row["verdict"] == verdict(r["order_ci"], r["expected"], rule=row["rule"]), key

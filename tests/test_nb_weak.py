@@ -270,3 +270,27 @@ def test_scaling_is_bit_identical_and_the_projection_adds_up(res):
     assert proj["workers_for_one_hour"] == math.ceil(proj["core_hours"])
     steps = len(SCHEMES) * sum(2**level for level in res["so3_m1_monte_carlo"]["levels"])
     assert proj["core_seconds_per_path_step"] == pytest.approx(one / n / steps, rel=1e-12)
+
+
+def test_every_verdict_is_recorded_for_the_reproduction_page(out, res):
+    """Every fitted weak order of every study is a row of claims.json (rule "claim"), with its
+    interval and verdict; "not resolved" makes no row. The one-step claim of (c) is recorded too."""
+    claims = read_json(out, "claims.json")["claims"]
+    recorded = {(c["measured"], c["lo"], c["hi"], c["verdict"]) for c in claims}
+    studies = ("so3_m1_monte_carlo", "so3_m1_quadrature", "sriw1_linear_quadrature", "so3_m3_monte_carlo",
+               "auv_reference", "auv_richardson")
+    fitted = [(r["order"], *r["order_ci"], res[s]["verdicts"][label])
+              for s in studies for label, r in res[s]["schemes"].items() if r["order"] is not None]
+    assert set(fitted) <= recorded
+    assert len(claims) == len(fitted) + 1
+    assert all(c["rule"] == "claim" for c in claims)
+    assert any("one-step" in c["claim"] for c in claims)
+    cost = read_json(out, "cost.json")
+    assert cost["chapter"] == NAME and cost["cores"] >= 1
+
+
+def test_scaling_run_records_load_and_cores(res):
+    """Issue 14: the scaling run says how loaded the machine was and how many cores it has."""
+    summary = res["scaling"]["summary"]
+    assert summary["cores"] >= 1 and summary["load_max"] is not None
+    assert all(len(run["load"]) == 2 for run in res["scaling"]["runs"].values())
