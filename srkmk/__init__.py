@@ -13,17 +13,20 @@ The flat public namespace; see the modules for details:
 * :mod:`srkmk.levy` — iterated integrals and Lévy areas (Mrongowius–Rößler)
 * :mod:`srkmk.brownian` — shared Brownian increments and exact aggregation
 * :mod:`srkmk.ensemble` — exact statistics and expectations on executors and dask clusters
+* :mod:`srkmk.studies` — the study record shared by strong and weak studies; verdicts
 * :mod:`srkmk.convergence` — strong-convergence studies with error bars
 * :mod:`srkmk.weak` — weak-convergence studies with Monte Carlo error bars
+* :mod:`srkmk.weak_checks` — exact weak errors by quadrature; the cost of a weak accuracy
+* :mod:`srkmk.scaling` — a study on local dask clusters: bit-identity, CPU time, load
 * :mod:`srkmk.models` — the underwater vehicle of Sec. 4; Brownian motion on S²
 * :mod:`srkmk.records` — figures saved with their numbers; each chapter's claims and cost
 """
 from .actions import Action, isospectral, left_multiplication, rotation, se3_dual, translation
 from .brownian import BrownianPaths, Increments
 from .ensemble import Statistics, expectation
-from .weak import WeakConvergence, WeakStudy, weak_convergence
-from .convergence import (ORDER_TOLERANCE, ConvergenceStudy, SchemeConvergence, bootstrap_orders, fit_order,
-                          strong_convergence, studies_table, verdict)
+from .studies import CONTROL_CEILING, ORDER_TOLERANCE, fit_order, format_order, studies_table, verdict
+from .weak import WeakConvergence, WeakStudy, noise_free_study, quadrature_mean, weak_convergence
+from .convergence import ConvergenceStudy, SchemeConvergence, bootstrap_orders, strong_convergence
 from .integrate import simulate, solve
 from .levy import LEVY_AREA_METHODS, iterated_integrals, mr_areas, mr_terms
 from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dexpinv, dexpinv_derivative,
@@ -40,7 +43,8 @@ __all__ = [
     "Action", "isospectral", "left_multiplication", "rotation", "se3_dual", "translation",
     "BrownianPaths", "Increments",
     "Statistics", "expectation", "WeakConvergence", "WeakStudy", "weak_convergence",
-    "ORDER_TOLERANCE", "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
+    "CONTROL_CEILING", "ORDER_TOLERANCE", "format_order", "noise_free_study", "quadrature_mean",
+    "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
     "strong_convergence", "studies_table", "verdict",
     "simulate", "solve",
     "LEVY_AREA_METHODS", "iterated_integrals", "mr_areas", "mr_terms",

@@ -85,6 +85,18 @@ class Statistics:
                           tuple(a + b for a, b in zip(self.sums, other.sums)),
                           tuple(a + b for a, b in zip(self.squares, other.squares)))
 
+    @classmethod
+    def merge(cls, parts) -> list[Statistics]:
+        """Merge chunk results run by run: ``parts`` is an iterable of lists (one list per chunk,
+        one Statistics per run, the same runs in every list); returns one list of the merged
+        Statistics per run. Exact, so any grouping or order of the chunks gives the same result."""
+        total = None
+        for chunk in parts:
+            total = list(chunk) if total is None else [a + b for a, b in zip(total, chunk, strict=True)]
+        if total is None:
+            raise ValueError("`parts` must hold at least one list of Statistics, got none.")
+        return total
+
     @property
     def mean(self) -> np.ndarray:
         """The correctly rounded sample mean, shape ``shape``."""
@@ -166,7 +178,5 @@ def expectation(sde, y0, runs, brownian, phi, *, chunk_paths=None, workers=None,
     task = plan_task(sde, y0, runs, brownian, chunk_paths=chunk_paths, workers=workers, executor=executor,
                      reduce=_Reduce(phi))
     check_functional(phi, task)
-    total = None
-    for _, chunk in run_chunks(task, workers=workers, executor=executor, progress=progress):
-        total = chunk if total is None else [a + b for a, b in zip(total, chunk)]
-    return total
+    return Statistics.merge(chunk for _, chunk in run_chunks(task, workers=workers, executor=executor,
+                                                             progress=progress))

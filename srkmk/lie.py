@@ -469,8 +469,8 @@ def _prepare(algebra, q, **arrays):
 def _warn_outside_radius(algebra, outside):
     if outside:
         warnings.warn(
-            f"the dexp^{{-1}} series for {algebra.name} is evaluated outside its convergence "
-            "radius ||Omega|| < pi (paper Eq. (3)); pass q=None for the closed form.",
+            f"the dexp⁻¹ series for {algebra.name} is evaluated outside its convergence "
+            "radius ‖Ω‖ < π (paper Eq. (3)); pass q=None for the closed form.",
             RuntimeWarning,
             stacklevel=3,
         )
@@ -617,7 +617,7 @@ def dexpinv_operator(algebra, q=None) -> DexpinvOperator:
     if q is None and (algebra.dexpinv_closed is None or algebra.dexpinv_closed_derivative is None):
         raise ValueError(
             f"`q` is None, which requests the closed form, but {algebra.name} has no closed-form "
-            "dexp^{-1}; pass an integer truncation index q, e.g. q=12."
+            "dexp⁻¹; pass an integer truncation index q, e.g. q=12."
         )
     return DexpinvOperator(algebra, q)
 
