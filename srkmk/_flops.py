@@ -22,6 +22,11 @@ import types
 
 import numpy as np
 
+from . import _jit, _lanes
+from .brownian import BrownianPaths
+from .models.auv import auv_initial_value, auv_sde
+from .solver import _EMPTY3, _EMPTY4, Solver, Stepper
+
 
 class Counted(float):
     """A float that counts the +, −, ×, ÷ it takes part in (class attribute ``ops``)."""
@@ -69,11 +74,6 @@ def _counted(array: np.ndarray) -> np.ndarray:
 
 def _count_in_this_process(scheme: str, form: str, q) -> dict:
     """The count for ``Solver(scheme, form=form, q=q)`` on the AUV (JIT disabled in this process)."""
-    from . import _jit, _lanes
-    from .brownian import BrownianPaths
-    from .integrate import _EMPTY3, _EMPTY4, Solver, Stepper
-    from .models.auv import auv_sde, initial_value
-
     assert not _jit.AVAILABLE, "run with SRKMK_DISABLE_JIT=1: the kernels must be plain Python"
     sqrt_calls = [0]
 
@@ -92,7 +92,7 @@ def _count_in_this_process(scheme: str, form: str, q) -> dict:
     P, S = _lanes.LANES, 2
     (grids,) = BrownianPaths(P, 1, S * 2.0**-10, S, seed=1).blocks(range(P), S, (1,), I10=stepper.uses_I10)
     inc = grids[1]
-    Y = _counted(np.tile(initial_value(), (P, 1)))
+    Y = _counted(np.tile(auv_initial_value(), (P, 1)))
     I10 = _counted(inc.I10) if stepper.uses_I10 else _EMPTY3
     vectors, stages = workspace(form == "srkmk", 6, 6, 1, stepper.plan.tableau.stages)
     vectors = tuple(_counted(v) for v in vectors)

@@ -35,8 +35,11 @@ import numpy as np
 from . import _flops
 from .brownian import BrownianPaths
 from .convergence import strong_convergence
-from .integrate import Solver, plan_task, simulate
-from .models.auv import AUVParameters, auv_sde, initial_value
+from .ensemble import expectation
+from .integrate import plan_task, simulate
+from .levy import i10
+from .models.auv import AUVParameters, auv_initial_value, auv_sde
+from .solver import Solver
 from .models.sphere import sphere_sde
 
 SRKMK = {"gEM": Solver("EM"), "gSRK1": Solver("SRI2"), "gSRK1.5": Solver("SRIW1")}
@@ -75,11 +78,11 @@ def numpy_auv(scheme: str, n_paths: int, n_steps: int, T: float = 1.0, seed=0, i
     rng = np.random.default_rng(seed)
     h = T / n_steps
     sh = np.sqrt(h)
-    y = np.tile(initial_value(params), (n_paths, 1))
+    y = np.tile(auv_initial_value(params), (n_paths, 1))
     for n in range(n_steps):
         if increments is None:
             dW = sh * rng.standard_normal((n_paths, 1))
-            I10 = 0.5 * h * (dW + sh * rng.standard_normal((n_paths, 1)) / np.sqrt(3.0))
+            I10 = i10(h, dW, rng.standard_normal((n_paths, 1)))
         else:
             dW, I10 = increments[0][n][:, None], increments[1][n][:, None]
         a, b = drift(y), field(y, a1, b1)
@@ -175,7 +178,7 @@ def flops(n_paths: int, level: int, repeats: int) -> None:
 
 
 def throughput(n_paths: int, level: int, repeats: int) -> dict:
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     rows = {}
     for label, solver in SRKMK.items():
         ours = srkmk_rate(sde, y0, solver, n_paths, level, repeats=repeats)
@@ -191,7 +194,7 @@ def throughput(n_paths: int, level: int, repeats: int) -> dict:
 
 def two_workers(n_paths: int, level: int, repeats: int) -> None:
     """gSRK1.5 on one worker and on two, in interleaved pairs (this machine's cores are noisy)."""
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     path = BrownianPaths(n_paths, 1, 1.0, 2**level, seed=1)
     runs = [(SRKMK["gSRK1.5"], 2**level)]
     simulate(sde, y0, runs, path, workers=2)  # compile outside the timing
@@ -205,7 +208,7 @@ def two_workers(n_paths: int, level: int, repeats: int) -> None:
 
 
 def linearity(level: int, repeats: int) -> None:
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     per = {}
     for n_paths in (100, 1000, 10000):  # the same steps for all: a path's stream is set up once per run
         rate = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, repeats=repeats)
@@ -239,7 +242,7 @@ def several_noises(n_paths: int, level: int, repeats: int) -> None:
 def figure1() -> None:
     tracemalloc.start()
     start = time.perf_counter()
-    strong_convergence(auv_sde(), initial_value(), 1.0, SRKMK, FIGURE1["levels"], Solver("SRIW1", q=None),
+    strong_convergence(auv_sde(), auv_initial_value(), 1.0, SRKMK, FIGURE1["levels"], Solver("SRIW1", q=None),
                        FIGURE1["ref_level"], n_paths=FIGURE1["n_paths"], seed=2024)
     elapsed = time.perf_counter() - start
     peak = tracemalloc.get_traced_memory()[1] / 2**20
@@ -249,7 +252,7 @@ def figure1() -> None:
 
 def first_solve() -> None:
     code = ("import time; t = time.perf_counter(); import srkmk as sk; "
-            "sk.solve(sk.auv_sde(), sk.initial_value(), 1.0, 2.0**-10, n_paths=100); "
+            "sk.solve(sk.auv_sde(), sk.auv_initial_value(), 1.0, 2.0**-10, n_paths=100); "
             "print(f'{time.perf_counter() - t:.1f}')")
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
@@ -260,9 +263,7 @@ def first_solve() -> None:
 
 
 def work_precision() -> None:
-    from .convergence import fit_order  # noqa: F401  (the study below gives errors per level)
-
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     levels, ref_level, n_paths = list(range(4, 13)), 15, 200
     study = strong_convergence(sde, y0, 1.0, {"gSRK1.5": SRKMK["gSRK1.5"], "SRK1.5": Solver("SRIW1", form="ambient")},
                                levels, Solver("SRIW1", q=None), ref_level, n_paths=n_paths, seed=3)
@@ -286,11 +287,9 @@ def work_precision() -> None:
 def ensemble(n_paths: int = 10**6, level: int = 6) -> None:
     """E[y_T] over ``n_paths`` paths of gSRK1.5: one worker in this process against two workers of a
     dask LocalCluster (processes), each warmed up first."""
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster  # deferred: dask is optional
 
-    from .ensemble import expectation
-
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     runs = [(SRKMK["gSRK1.5"], 2**level)]
 
     def run(paths, **options):

@@ -18,7 +18,10 @@ import pytest
 
 import srkmk as sk
 from srkmk import _jit
+from srkmk._fused import OUTSIDE
+from srkmk._lanes import LANES
 from srkmk.integrate import plan_task
+from srkmk.solver import _EMPTY3, _EMPTY4, Stepper
 
 pytestmark = pytest.mark.skipif(not _jit.AVAILABLE, reason="numba is not available")
 
@@ -55,8 +58,8 @@ def _rn_affine(m, seed=1):
 
 
 MANIFOLDS = {
-    "AUV on se(3)*": lambda: (sk.auv_sde(), sk.initial_value()),
-    "AUV m=2": lambda: (sk.auv_sde(sk.auv_parameters(2)), sk.initial_value()),
+    "AUV on se(3)*": lambda: (sk.auv_sde(), sk.auv_initial_value()),
+    "AUV m=2": lambda: (sk.auv_sde(sk.auv_parameters(2)), sk.auv_initial_value()),
     "S^2 m=3": lambda: (sk.sphere_sde(1.0, 0.8), np.array([0.6, 0.0, 0.8])),
     "SO(3) m=1": lambda: _so3_affine(1),
     "SO(3) m=3": lambda: _so3_affine(3),
@@ -144,7 +147,7 @@ def test_nonfinite_states_raise_with_step_and_paths():
 
 
 def test_series_outside_radius_warns_and_closed_form_at_2pi_raises():
-    sde, y0 = sk.auv_sde(), sk.initial_value()
+    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
     with pytest.warns(RuntimeWarning, match="outside its convergence radius"):
         sk.solve(sde, y0, 4.0, 2.0, sk.Solver("SRIW1", q=2), n_paths=8, seed=0)
     # a constant generator of length 2π: the first stage of gSRK1 sits at |ω| = 2π
@@ -165,13 +168,13 @@ def test_no_jit_fallback_runs_and_agrees(tmp_path):
         import numpy as np, srkmk as sk
         from srkmk import _jit
         assert not _jit.AVAILABLE
-        y = sk.solve(sk.auv_sde(), sk.initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
+        y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
         z = sk.solve(sk.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
         np.save(r"{out}", np.concatenate([y.ravel(), z.ravel()]))
     """).format(out=tmp_path / "nojit.npy")
     env = dict(os.environ, SRKMK_DISABLE_JIT="1")
     subprocess.run([sys.executable, "-c", script], check=True, env=env, timeout=600)
-    y = sk.solve(sk.auv_sde(), sk.initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
+    y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
     z = sk.solve(sk.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
     np.testing.assert_allclose(np.load(tmp_path / "nojit.npy"), np.concatenate([y.ravel(), z.ravel()]),
                                rtol=0, atol=1e-13)
@@ -182,8 +185,6 @@ def test_no_jit_fallback_runs_and_agrees(tmp_path):
 @pytest.mark.parametrize("name", ["AUV on se(3)*", "S^2 m=3", "SO(3) m=1", "R^4 m=2"])
 @pytest.mark.parametrize("n_paths", [1, 7, 1001])
 def test_lanes_equal_generic_for_path_counts_off_the_lane_width(name, n_paths):
-    from srkmk._lanes import LANES
-
     assert n_paths % LANES  # a partial last lane (1 and 7: the only lane)
     sde, y0 = MANIFOLDS[name]()
     worst = {}
@@ -195,7 +196,7 @@ def test_lanes_equal_generic_for_path_counts_off_the_lane_width(name, n_paths):
 
 @pytest.mark.parametrize("solver", [sk.Solver("SRIW1"), sk.Solver("SRIW1", q=None), sk.Solver("SRIW1", form="ambient")])
 def test_lanes_are_bit_identical_across_chunkings_and_workers(solver):
-    sde, y0 = sk.auv_sde(), sk.initial_value()
+    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
     path = sk.BrownianPaths(1000, 1, 0.5, 64, seed=11)
     runs = [(solver, 64)]
     reference = sk.simulate(sde, y0, runs, path, chunk_paths=1000, workers=1)[0]
@@ -206,8 +207,6 @@ def test_lanes_are_bit_identical_across_chunkings_and_workers(solver):
 
 def _kernel_call(sde, solver, Y, dW, I10):
     """One call of the compiled kernel of ``solver`` on given states and increments: (Y, bad, status)."""
-    from srkmk.integrate import Stepper, _EMPTY3, _EMPTY4
-
     stepper = Stepper(solver, sde)
     entry, constants, workspace = stepper.fused
     P = Y.shape[0]
@@ -218,22 +217,19 @@ def _kernel_call(sde, solver, Y, dW, I10):
 
 
 def test_a_lane_flags_only_its_path_outside_the_series_radius():
-    from srkmk._fused import OUTSIDE
-    from srkmk._lanes import LANES
-
     P = LANES + 5
     rng = np.random.default_rng(4)
     dW = 2.0**-3 * rng.standard_normal((P, 4, 1))
     dW[LANES + 2, 1, 0] = 40.0  # |Ω| ≫ π on one path of the second (partial) lane, and dW[3] in the first
     dW[3, 2, 0] = -40.0
-    Y = np.tile(sk.initial_value(), (P, 1))
+    Y = np.tile(sk.auv_initial_value(), (P, 1))
     _, bad, status = _kernel_call(sk.auv_sde(), sk.Solver("SRIW1", q=2), Y, dW, 0.01 * dW)
     assert np.flatnonzero(status & OUTSIDE).tolist() == [3, LANES + 2]
     assert (np.delete(bad, [3, LANES + 2]) == -1).all()  # the other paths stay finite
 
 
 def test_a_non_finite_state_on_one_path_of_a_lane_names_that_path():
-    sde, y0 = sk.auv_sde(), sk.initial_value()
+    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
     Y0 = np.tile(y0, (10, 1))
     Y0[6] *= 1e200  # finite, but the quadratic vector fields overflow on the first step
     stepper = plan_task(sde, y0, [(sk.Solver("SRIW1"), 4)], sk.BrownianPaths(10, 1, 1.0, 4, 0)).steppers[0]
@@ -244,7 +240,7 @@ def test_a_non_finite_state_on_one_path_of_a_lane_names_that_path():
 
 @pytest.mark.parametrize("kind", ["read-only", "broadcast", "non-contiguous", "Fortran order", "int", "float32"])
 def test_advance_and_simulate_take_any_real_state_array(kind):
-    sde, y0 = sk.auv_sde(), sk.initial_value()
+    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
     base = np.tile(y0, (4, 1))
     arrays = {"read-only": base.copy(), "broadcast": np.broadcast_to(y0, (4, 6)),
               "non-contiguous": np.repeat(base, 2, axis=1)[:, ::2], "Fortran order": np.asfortranarray(base),
@@ -265,7 +261,7 @@ def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
     """Kernels compiled in the process and kernels loaded from the disk cache agree bit for bit."""
     script = textwrap.dedent("""
         import numpy as np, srkmk as sk
-        y = sk.solve(sk.auv_sde(), sk.initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
+        y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
         np.save(r"{out}", y)
     """)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
@@ -274,5 +270,5 @@ def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
         out = tmp_path / f"{run}.npy"
         subprocess.run([sys.executable, "-c", script.format(out=out)], check=True, env=env, timeout=600)
         results.append(np.load(out))
-    here = sk.solve(sk.auv_sde(), sk.initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
+    here = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
     assert np.array_equal(results[0], results[1]) and np.array_equal(results[0], here)

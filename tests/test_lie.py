@@ -309,7 +309,7 @@ def test_bad_shapes():
 
 
 def test_no_closed_form():
-    with pytest.raises(ValueError, match=r"so\(4\) has no closed-form dexp\^\{-1\}"):
+    with pytest.raises(ValueError, match=r"so\(4\) has no closed-form dexp⁻¹"):
         dexpinv(so(4), np.zeros(6), np.zeros(6))
     with pytest.raises(ValueError, match="integer truncation index"):
         dexpinv_derivative(gl(2), np.zeros(4), np.zeros(4), np.zeros(4))
