@@ -29,6 +29,11 @@ from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dex
 from .maps import AffineMaps, RowMaps
 from .models.auv import AUVParameters, auv_parameters, auv_sde, casimirs, initial_value
 from .models.sphere import sphere_sde
+# Chapter 8 (stochastic LLG and the Heun baseline); not yet in __all__, which needs their cases in
+# tests/test_bad_input.py's battery (their bad-input tests are in tests/test_llg.py for now).
+from .models.llg import (Alignment, AlignmentHistogram, boltzmann_density, field_direction, langevin,  # noqa: F401
+                         llg_equation, llg_sde, llg_sigma, llg_xi)
+from .heun import heun_convergence, stochastic_heun  # noqa: F401
 from .records import Chapter, machine, save_figure, save_json
 from .sde import LieAlgebraSDE, ManifoldSDE, directional_derivative
 from .tableaux import EM, SCHEMES, SRI2, SRIW1, SRITableau, get_scheme
