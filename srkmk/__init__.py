@@ -34,6 +34,10 @@ from .models.sphere import sphere_sde
 from .models.llg import (Alignment, AlignmentHistogram, boltzmann_density, field_direction, langevin,  # noqa: F401
                          llg_equation, llg_sde, llg_sigma, llg_xi)
 from .heun import heun_convergence, stochastic_heun  # noqa: F401
+# Chapter 9 (work–precision); not yet in __all__, which needs their cases in tests/test_bad_input.py's
+# battery (their bad-input tests are in tests/test_workprecision.py for now).
+from .workprecision import (WorkPrecision, auv_problem, cheapest_schemes, sphere_problem,  # noqa: F401
+                           strong_work_precision, weak_work_precision, work_precision_methods)
 from .records import Chapter, machine, save_figure, save_json
 from .sde import LieAlgebraSDE, ManifoldSDE, directional_derivative
 from .tableaux import EM, SCHEMES, SRI2, SRIW1, SRITableau, get_scheme

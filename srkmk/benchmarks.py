@@ -210,27 +210,17 @@ def first_solve() -> None:
 
 
 def work_precision() -> None:
-    from .convergence import fit_order  # noqa: F401  (the study below gives errors per level)
+    """The AUV's strong work–precision study of :mod:`srkmk.workprecision` (200 shared paths)."""
+    from .workprecision import auv_problem, strong_work_precision, work_precision_methods
 
-    sde, y0 = auv_sde(), initial_value()
-    levels, ref_level, n_paths = list(range(4, 13)), 15, 200
-    study = strong_convergence(sde, y0, 1.0, {"gSRK1.5": SRKMK["gSRK1.5"], "SRK1.5": Solver("SRIW1", form="ambient")},
-                               levels, Solver("SRIW1", q=None), ref_level, n_paths=n_paths, seed=3)
-    for target in (1e-2, 1e-3, 1e-4):
-        cells = []
-        for label, res in study.schemes.items():
-            err = np.array(res.errors)
-            ok = np.flatnonzero(err <= target)
-            if not len(ok):
-                cells.append(f"{label}: not reached")
-                continue
-            level = levels[ok[0]]
-            if label == "gSRK1.5":
-                t = n_paths * 2**level / srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, repeats=3)
-            else:
-                t = _best(lambda: numpy_auv("SRIW1", n_paths, 2**level), 3)
-            cells.append(f"{label}: 2^-{level}, {t * 1e3:.1f} ms")
-        print(f"  error {target:.0e}: " + ";  ".join(cells) + " (SRK1.5 timed with the numpy baseline)")
+    problem = auv_problem()
+    study = strong_work_precision(problem, work_precision_methods(problem, numpy_max_level=9, ambient_min_level=5),
+                                  range(4, 13), Solver("SRIW1", q=None), 14, 200, targets=(1e-2, 1e-3, 1e-4),
+                                  rounds=3, seed=3)
+    print(f"  reference error ≈ {study.reference['error_estimate']:.1e}; {study.rule}")
+    for row in study.cheapest:
+        cell = row["label"] and f"{row['label']} at 2^-{row['level']}: {row['seconds'] * 1e3:.1f} ms"
+        print(f"  error {row['eps']:.0e}: {cell or 'not reached or not resolved'}")
 
 
 def ensemble(n_paths: int = 10**6, level: int = 6) -> None:
