@@ -9,7 +9,7 @@
    solver at T 2^-L. The reference's own error is estimated against the same solver one level
    finer, E‖y_L(T) − y_{L+1}(T)‖. A target ε counts as *resolved* only when that estimate is at
    most :data:`REFERENCE_MARGIN` × ε.
-2. *Times*, in one process, one worker. Each method is first called once on a tiny problem;
+2. *Times*, in one process, one worker. Each method is first called once on 4 paths;
    that first call (numba compile or cache load) is reported separately and excluded. Then every
    (method, step) runs ``rounds`` times in interleaved rounds (round r runs the methods in an order
    rotated by r), on fresh paths on its own grid T 2^-ℓ, so that the time includes drawing the
@@ -199,29 +199,50 @@ def _baseline(problem: Problem, method: Method, inc: Increments) -> np.ndarray:
     return x.T
 
 
-def _finals(problem: Problem, method: Method, brownian: BrownianPaths, levels: list[int]) -> dict:
-    """Final states per level on ``brownian`` (None where the solution blew up)."""
-    if method.path == "baseline":
-        factors = [brownian.n_steps // 2**level for level in levels]
+def _all_finals(problem: Problem, methods: list[Method], levels: list[int], brownian: BrownianPaths,
+                reference: Solver, ref_level: int) -> tuple:
+    """The reference, its check one level finer, and every method's final states per level on
+    ``brownian`` (None where the solution blew up).
+
+    The increments are drawn once per group: one :func:`srkmk.simulate` for the reference and all
+    compiled runs, one for the numpy-path runs, one pass of the path for all baselines. A group in
+    which a run blows up is rerun one (method, level) at a time to find it.
+    """
+    sde, y0 = problem.sde, problem.y0
+    finals = {method.label: {} for method in methods}
+    ref_runs = [(reference, 2**ref_level), (reference, 2 ** (ref_level + 1))]
+    for path, model in (("compiled", sde), ("numpy", None)):
+        group = [m for m in methods if m.path == path]
+        if path == "numpy":
+            if not group:
+                continue
+            model = numpy_path(sde)
+        keys = [(m.label, level) for m in group for level in m.levels(levels)]
+        runs = [(m.solver, 2**level) for m in group for level in m.levels(levels)]
+        extra = ref_runs if path == "compiled" else []
+        try:
+            ys = simulate(model, y0, extra + runs, brownian, workers=1)
+        except FloatingPointError:
+            ys = simulate(model, y0, extra, brownian, workers=1) if extra else []
+            for run in runs:
+                try:
+                    ys += simulate(model, y0, [run], brownian, workers=1)
+                except FloatingPointError:
+                    ys.append(None)
+        if extra:
+            ref, finer, ys = ys[0], ys[1], ys[2:]
+        for (label, level), y in zip(keys, ys):
+            finals[label][level] = y
+    group = [m for m in methods if m.path == "baseline"]
+    if group:
+        factors = sorted({brownian.n_steps // 2**level for m in group for level in m.levels(levels)})
         grids = _coarse_increments(brownian, factors)
-        out = {}
-        for level, f in zip(levels, factors):
-            with np.errstate(over="ignore", invalid="ignore"):
-                y = _baseline(problem, method, grids[f])
-            out[level] = y if np.isfinite(y).all() else None
-        return out
-    sde = numpy_path(problem.sde) if method.path == "numpy" else problem.sde
-    try:
-        ys = simulate(sde, problem.y0, [(method.solver, 2**level) for level in levels], brownian, workers=1)
-        return dict(zip(levels, ys))
-    except FloatingPointError:
-        out = {}
-        for level in levels:  # find the levels that blow up
-            try:
-                out[level] = simulate(sde, problem.y0, [(method.solver, 2**level)], brownian, workers=1)[0]
-            except FloatingPointError:
-                out[level] = None
-        return out
+        for m in group:
+            for level in m.levels(levels):
+                with np.errstate(over="ignore", invalid="ignore"):
+                    y = _baseline(problem, m, grids[brownian.n_steps // 2**level])
+                finals[m.label][level] = y if np.isfinite(y).all() else None
+    return ref, finer, finals
 
 
 def _coarse_increments(brownian: BrownianPaths, factors: list[int]) -> dict:
@@ -240,16 +261,22 @@ def _coarse_increments(brownian: BrownianPaths, factors: list[int]) -> dict:
     return out
 
 
-def _timed_run(problem: Problem, method: Method, n_paths: int, level: int, seed) -> float:
-    """Wall seconds of one run of ``n_paths`` paths at Δ = T 2^-level, increments included."""
+def _timed_run(problem: Problem, method: Method, n_paths: int, level: int, seed) -> tuple[float, bool]:
+    """Wall seconds of one run of ``n_paths`` paths at Δ = T 2^-level, increments included, and
+    whether the run finished (False: a path blew up, and the time is not that of a whole run)."""
     brownian = BrownianPaths(n_paths, problem.sde.n_noise, problem.T, 2**level, seed)
     sde = numpy_path(problem.sde) if method.path == "numpy" else problem.sde
     start = time.perf_counter()
-    if method.path == "baseline":
-        _baseline(problem, method, brownian.increments())
-    else:
-        simulate(sde, problem.y0, [(method.solver, 2**level)], brownian, workers=1)
-    return time.perf_counter() - start
+    try:
+        if method.path == "baseline":
+            with np.errstate(over="ignore", invalid="ignore"):
+                finished = bool(np.isfinite(_baseline(problem, method, brownian.increments())).all())
+        else:
+            simulate(sde, problem.y0, [(method.solver, 2**level)], brownian, workers=1)
+            finished = True
+    except FloatingPointError:
+        finished = False
+    return time.perf_counter() - start, finished
 
 
 # --- the records --------------------------------------------------------------------------------
@@ -280,6 +307,9 @@ class MethodResult:
         Per level, the time of every round.
     first_call_s : float
         The first call, on 4 paths at the coarsest level: compile or cache load (excluded above).
+    timing_blew_up : list of bool
+        Per level, whether a timed run (on other paths than the errors') blew up; its level then
+        has no time.
     """
 
     label: str
@@ -296,6 +326,7 @@ class MethodResult:
     seconds: list = field(default_factory=list)
     seconds_rounds: list = field(default_factory=list)
     first_call_s: float | None = None
+    timing_blew_up: list = field(default_factory=list)
 
 
 @dataclass
@@ -538,23 +569,21 @@ def strong_work_precision(problem: Problem, methods: Sequence[Method], levels, r
     first_calls = {}
     for method in methods:
         say(f"first call: {method.label}")
-        first_calls[method.label] = _timed_run(problem, method, min(4, n_paths), method.levels(levels)[0], seed + 1)
+        first_calls[method.label] = _timed_run(problem, method, min(4, n_paths), method.levels(levels)[0],
+                                               seed + 1)[0]
 
     # 1. errors on shared paths
     brownian = BrownianPaths(n_paths, m, T, 2 ** (ref_level + 1), seed)
-    say(f"reference {reference.label} at 2^-{ref_level} and 2^-{ref_level + 1}")
-    ref, finer = simulate(sde, problem.y0, [(reference, 2**ref_level), (reference, 2 ** (ref_level + 1))], brownian,
-                          workers=1)
+    say("errors on shared paths")
+    ref, finer, finals = _all_finals(problem, methods, levels, brownian, reference, ref_level)
     ref, finer = ref.reshape(n_paths, -1), finer.reshape(n_paths, -1)
     ref_err = np.linalg.norm(ref - finer, axis=1)
     results = {}
     for method in methods:
-        say(f"errors: {method.label}")
         own = method.levels(levels)
-        finals = _finals(problem, method, brownian, own)
         errors, ses, per_path = [], [], []
         for level in own:
-            y = finals[level]
+            y = finals[method.label][level]
             if y is not None and not np.isfinite(np.linalg.norm(y.reshape(n_paths, -1) - ref, axis=1)).all():
                 y = None
             if y is None:
@@ -576,17 +605,21 @@ def strong_work_precision(problem: Problem, methods: Sequence[Method], levels, r
     for method in methods:
         results[method.label].first_call_s = first_calls[method.label]
     times = {label: [[] for _ in res.levels] for label, res in results.items()}
+    blew_up = {label: [False for _ in res.levels] for label, res in results.items()}
     for r in range(rounds):
         say(f"timing round {r + 1} of {rounds}")
         order = methods[r % len(methods):] + methods[:r % len(methods)]
         for method in order:
             res = results[method.label]
             for i, (level, err) in enumerate(zip(res.levels, res.errors)):
-                if err is not None:
-                    times[method.label][i].append(_timed_run(problem, method, n_paths, level, seed + 1))
+                if err is not None and not blew_up[method.label][i]:
+                    seconds, finished = _timed_run(problem, method, n_paths, level, seed + 1)
+                    times[method.label][i].append(seconds)
+                    blew_up[method.label][i] = not finished
     for label, res in results.items():
-        res.seconds_rounds = times[label]
-        res.seconds = [float(np.median(t)) if t else None for t in times[label]]
+        res.seconds_rounds = [[] if bad else t for t, bad in zip(times[label], blew_up[label])]
+        res.seconds = [float(np.median(t)) if t else None for t in res.seconds_rounds]
+        res.timing_blew_up = list(blew_up[label])
 
     # 3. the cheapest per target
     estimate = float(ref_err.mean())
