@@ -9,6 +9,7 @@ chapters:
   - file: notebooks/05_underwater_vehicle
   - file: notebooks/06_several_noises
   - file: notebooks/07_weak_convergence
+  - file: notebooks/08_magnetisation
   - file: notebooks/09_work_precision
   - file: book/reproduction
   - file: book/bibliography

@@ -32,7 +32,7 @@ from .models.sphere import sphere_sde
 # Chapter 8 (stochastic LLG and the Heun baseline); not yet in __all__, which needs their cases in
 # tests/test_bad_input.py's battery (their bad-input tests are in tests/test_llg.py for now).
 from .models.llg import (Alignment, AlignmentHistogram, boltzmann_density, field_direction, langevin,  # noqa: F401
-                         llg_equation, llg_sde, llg_sigma, llg_xi)
+                         llg_equation, llg_sde, llg_sigma, llg_xi, sphere_quadrature)
 from .heun import heun_convergence, stochastic_heun  # noqa: F401
 # Chapter 9 (work–precision); not yet in __all__, which needs their cases in tests/test_bad_input.py's
 # battery (their bad-input tests are in tests/test_workprecision.py for now).

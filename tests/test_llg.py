@@ -22,15 +22,11 @@ def unit_vectors(n, rng=RNG):
     return m / np.linalg.norm(m, axis=1, keepdims=True)
 
 
-def sphere_quadrature(n_theta=48, n_phi=96):
-    """Gauss–Legendre in cos θ times the trapezoidal rule in φ: points (N, 3) and weights (N,) on S²."""
-    z, wz = np.polynomial.legendre.leggauss(n_theta)
-    phi = 2 * np.pi * np.arange(n_phi) / n_phi
-    Z, PHI = np.meshgrid(z, phi, indexing="ij")
-    r = np.sqrt(1 - Z**2)
-    points = np.stack([r * np.cos(PHI), r * np.sin(PHI), Z], axis=-1).reshape(-1, 3)
-    weights = (wz[:, None] * np.full(n_phi, 2 * np.pi / n_phi)).reshape(-1)
-    return points, weights
+def test_sphere_quadrature():
+    x, w = sk.sphere_quadrature(10, 20)
+    assert x.shape == (200, 3) and np.allclose(np.linalg.norm(x, axis=1), 1)
+    assert np.sum(w) == pytest.approx(4 * np.pi, rel=1e-14)
+    assert np.sum(w * x[:, 0] ** 2 * x[:, 2] ** 4) == pytest.approx(4 * np.pi / 35, rel=1e-13)
 
 
 @pytest.mark.parametrize("field, alpha, sigma", CASES)
@@ -76,7 +72,7 @@ def test_boltzmann_law_is_stationary(field, alpha, sigma):
     sde = sk.llg_sde(field, alpha, sigma)
     xi = sk.llg_xi(alpha, field, sigma)
     u = sk.field_direction(field)
-    x, w = sphere_quadrature()
+    x, w = sk.sphere_quadrature()
     b, B = sde.ambient_drift(x), sde.ambient_diffusion(x)
     D = B @ B.transpose(0, 2, 1)
     # test functions g(x) = a·x + xᵀ S x + (c·x)³ with gradient and Hessian in closed form

@@ -220,6 +220,18 @@ def boltzmann_density(x, xi):
     return float(value) if value.ndim == 0 else value
 
 
+def sphere_quadrature(n_theta: int = 48, n_phi: int = 96) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes (n_theta n_phi, 3) and weights of a product rule on S²: Gauss–Legendre in cos θ, the
+    trapezoidal rule in φ. Exact for polynomials of degree < min(2 n_theta, n_phi); the weights sum to 4π."""
+    n_theta, n_phi = check.positive_int("n_theta", n_theta), check.positive_int("n_phi", n_phi)
+    z, wz = np.polynomial.legendre.leggauss(n_theta)
+    phi = 2.0 * np.pi * np.arange(n_phi) / n_phi
+    Z, PHI = np.meshgrid(z, phi, indexing="ij")
+    r = np.sqrt(1.0 - Z**2)
+    nodes = np.stack([r * np.cos(PHI), r * np.sin(PHI), Z], axis=-1).reshape(-1, 3)
+    return nodes, np.repeat(wz, n_phi) * (2.0 * np.pi / n_phi)
+
+
 class Alignment:
     """The functional φ(m) = m·ĥ, (paths, 3) -> (paths,), for :func:`srkmk.expectation` (picklable)."""
 
