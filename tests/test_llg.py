@@ -144,11 +144,12 @@ def test_functionals():
     assert edge[0, -1] == 1 and edge[1, 0] == 1
 
 
-@pytest.mark.parametrize("scheme", ["EM", "SRI2"])
-def test_norm_is_kept_by_every_srkmk_scheme(scheme):
+@pytest.mark.parametrize("scheme, q", [("EM", "default"), ("EM", None), ("SRI2", "default"), ("SRI2", 0),
+                                       ("SRI2", 2), ("SRI2", None)])
+def test_norm_is_kept_by_every_srkmk_scheme(scheme, q):
     sde = sk.llg_sde((0.2, 0.0, 1.0), 0.3, 0.9)
     y0 = unit_vectors(64, np.random.default_rng(5))
-    traj = sk.solve(sde, y0, 4.0, 2.0**-7, sk.Solver(scheme), n_paths=64, seed=11, save_trajectory=True)
+    traj = sk.solve(sde, y0, 4.0, 2.0**-7, sk.Solver(scheme, q=q), n_paths=64, seed=11, save_trajectory=True)
     assert traj.shape == (4 * 2**7 + 1, 64, 3)
     assert np.abs(np.linalg.norm(traj, axis=-1) - 1).max() <= 1e-12
 

@@ -10,6 +10,11 @@ standard errors for the six ξ; bias at Δ = 2^-5 (against 2^-7, 500 paths) 6.6e
 [1.01, 1.11], gEM 0.49, renormalised Heun 0.56 [0.50, 0.61], Heun 0.61; |m| − 1 ≤ 1.3e-15 for gEM
 and gSRK1, 0.12 for Heun without renormalisation at Δ = 2^-5 (and a blow-up at 2^-3). The
 notebook ran in 40 s on the shared two-core machine at load 4–6.
+
+The strong-order part alone over eight seeds (2026–2033) at these parameters: gSRK1 0.977–1.063,
+gEM 0.464–0.557, renormalised Heun 0.544–0.634 (upper CI ends ≤ 0.684), Heun's error at the finest
+step 9.6–12.6 times gSRK1's. The bounds below (gSRK1 ≥ 0.85, Heun in [0.35, 0.7], |gEM − ½| ≤ 0.15,
+ratio > 3) lie beyond the worst seed.
 """
 from __future__ import annotations
 
