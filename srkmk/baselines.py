@@ -81,7 +81,7 @@ def _entries(A, B, i):
 def sri_scalar_noise(scheme, drift: Callable, diffusion: Callable, x0, h: float, dW, I10=None) -> np.ndarray:
     """Rößler's scalar-noise SRI scheme (m = 1) for dX = a(X) dt + b(X) dW, in numpy.
 
-    With I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6 (Rößler 2010, Eq. (6.1)):
+    With I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6 (Rößler 2010, scalar-noise SRI; :mod:`srkmk.tableaux`):
 
         H0_i = X + Σ_j A0_ij a(H0_j) h + Σ_j B0_ij b(H1_j) I_(1,0)/h
         H1_i = X + Σ_j A1_ij a(H0_j) h + Σ_j B1_ij b(H1_j) √h
@@ -163,8 +163,8 @@ def sri_scalar_noise(scheme, drift: Callable, diffusion: Callable, x0, h: float,
 def sri_general_noise(scheme, drift: Callable, column: Callable, x0, h: float, dW, I) -> np.ndarray:
     """Rößler's general-noise SRI scheme (any m) for dX = a(X) dt + Σ_k b^k(X) dW_k, in numpy.
 
-    With the double integrals I_(l,k) (Rößler 2010, Eq. (6.3) with the weights of the
-    general form in :mod:`srkmk.tableaux`):
+    With the double integrals I_(l,k) (Rößler 2010, general-noise SRI, in the form written in
+    :mod:`srkmk.tableaux`):
 
         H0_i    = X + Σ_j A0_ij a(H0_j) h
         H^(k)_i = X + Σ_j A1_ij a(H0_j) h + Σ_j Σ_l B1_ij b^l(H^(l)_j) I_(l,k)/√h

@@ -29,7 +29,8 @@ both Python loops.
 
 **Weak** (:func:`weak_work_precision`), on the closed-form SO(3) problem of the weak chapter:
 the bias b(Δ) of each SRKMK scheme is exact (Gauss–Hermite quadrature,
-:func:`srkmk.weak.quadrature_mean`), the spread σ of φ(y) = y is measured, and the cost of
+:func:`srkmk.weak.quadrature_mean`; for the ambient SRK1.5, whose step is linear in y there, the
+same quadrature of the baseline's step), the spread σ of φ(y) = y is measured, and the cost of
 estimating E φ at step Δ is that of N(Δ) = ⌈(3 · 1.96 σ / b(Δ))²⌉ paths, the number that makes the
 Monte Carlo half-width a third of the bias. The total error is then at most 4/3 b(Δ), and the
 cheapest point with b(Δ) ≤ ε is tabulated per ε.
@@ -632,6 +633,7 @@ def strong_work_precision(problem: Problem, methods: Sequence[Method], levels, r
                    "level": ref_level, "error_estimate": estimate,
                    "error_estimate_se": float(ref_err.std(ddof=1) / np.sqrt(n_paths)) if n_paths > 1 else 0.0,
                    "estimated_against_level": ref_level + 1, "margin": REFERENCE_MARGIN,
+                   "state_norm": float(np.linalg.norm(ref, axis=1).mean()),
                    "levy_area": brownian.levy_area, "n_terms": brownian.n_terms},
         rounds=rounds, machine={**machine(), "numba_cache": cache}, load=[load0, _load()],
         wall_time_s=time.perf_counter() - start)

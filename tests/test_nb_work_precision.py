@@ -8,7 +8,8 @@ run, Δ = 1 … 2^-5; two timing rounds. About 30 s of notebook time on a loaded
 Times are not asserted (other processes share this machine). What is asserted: every scheme has
 errors and times; each table is what the rule gives on the JSON's own times and errors,
 recomputed here independently of the library; the reference's resolution flags follow its error
-estimate; the three implementations of one scheme give the same errors to 1e-12 relative.
+estimate; the three implementations of one scheme give the same per-path errors to 1e-12 of the
+size of the state.
 """
 from __future__ import annotations
 
@@ -108,23 +109,33 @@ def test_table_is_the_rule_applied_to_the_json(out, name):
 
 
 def test_one_scheme_three_implementations_give_the_same_errors(out):
+    """Per path and step, |e_a − e_b| ≤ ‖y_a − y_b‖; it must be at most 1e-12 of the size of the
+    state (measured 3.7e-14 at full fidelity, the vehicle's SRIW1 baseline against srkmk's ambient
+    SRK1.5 over 2^14 steps; relative to the errors themselves, down to 4e-6, the same rounding is
+    up to 6e-11)."""
     pairs = {"auv_work_precision": [("SRK1.5 (ambient)", "SRIW1, numpy baseline"),
                                     ("SRK1.5 (ambient)", "SRK1.5 (ambient), numpy path"),
                                     ("gSRK1.5 (q = 2)", "gSRK1.5 (q = 2), numpy path")],
              "sphere_work_precision": [("SRK1 (ambient)", "SRI2, numpy baseline"),
                                        ("EM (ambient)", "EM, numpy baseline"),
                                        ("gSRK1 (q = 1)", "gSRK1 (q = 1), numpy path")]}
+    recorded = {(p["fast"], p["slow"]): p for p in read_json(out, "implementations.json")["pairs"]}
     for name, pair_list in pairs.items():
-        methods = read_json(out, name + ".json")["methods"]
+        study = read_json(out, name + ".json")
+        methods, size = study["methods"], study["reference"]["state_norm"]
+        assert size > 0.5, size                          # |y| is of order one on both problems
         for a, b in pair_list:
             ra, rb = methods[a], methods[b]
             common = [lv for lv in rb["levels"] if lv in ra["levels"]]
             assert len(common) >= 2, (a, b)
+            worst = 0.0
             for lv in common:
-                ea, eb = ra["errors"][ra["levels"].index(lv)], rb["errors"][rb["levels"].index(lv)]
-                assert (ea is None) == (eb is None), (a, b, lv)
-                if ea is not None:
-                    assert abs(ea - eb) <= 1e-12 * ea, (a, b, lv, ea, eb)
+                pa, pb = ra["path_errors"][ra["levels"].index(lv)], rb["path_errors"][rb["levels"].index(lv)]
+                assert (pa is None) == (pb is None), (a, b, lv)
+                if pa is not None:
+                    worst = max(worst, float(np.abs(np.array(pa) - np.array(pb)).max()) / size)
+            assert worst <= 1e-12, (a, b, worst)
+            assert recorded[(a, b)]["max_difference_per_state"] <= worst * (1 + 1e-12) + 1e-300, (a, b)
 
 
 def test_higher_order_wins_at_small_errors_on_the_vehicle(out):
