@@ -402,13 +402,16 @@ class WorkPrecision:
             raise ValueError(f"`x` must be 'seconds' or 'dt', got {x!r}.")
         ax = plt.subplots(figsize=(7.5, 4.6))[1] if ax is None else ax
         styles = {"compiled": "-", "numpy": "--", "baseline": ":"}
+        # one colour per scheme (tableau, form, q): its implementations differ in line style only
+        schemes = list(dict.fromkeys((r.scheme, r.form, r.q) for r in self.methods.values()))
         for label, res in self.methods.items():
             if methods is not None and label not in methods:
                 continue
             pts = [(s, e) for s, e in zip(getattr(res, x), res.errors) if s is not None and e is not None]
             if pts:
                 xs, es = np.array(pts).T
-                ax.plot(xs, es, styles[res.path], marker="o", ms=3.5, lw=1.2, label=label)
+                color = plt.cm.tab10(schemes.index((res.scheme, res.form, res.q)) % 10)
+                ax.plot(xs, es, styles[res.path], color=color, marker="o", ms=3.5, lw=1.2, label=label)
         for row in self.cheapest:
             ax.axhline(row["eps"], color="0.75", lw=0.6, zorder=0)
         ax.set_xscale("log", base=2 if x == "dt" else 10)
@@ -421,8 +424,10 @@ class WorkPrecision:
     def legend(self, fig):
         """One legend for the figure, outside the axes, on the right."""
         handles, labels = fig.axes[0].get_legend_handles_labels()
+        title = ("colour: scheme; line: implementation\nsolid: compiled, dashed: numpy path,\n"
+                 "dotted: numpy baseline") if self.kind == "strong" else "compiled"
         return fig.legend(handles, labels, fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5),
-                          title="solid: compiled\ndashed: numpy path\ndotted: numpy baseline", title_fontsize=7)
+                          title=title, title_fontsize=7)
 
 
 def _latex_power(x: float) -> str:
