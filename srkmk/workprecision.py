@@ -269,9 +269,11 @@ def _timed_run(problem: Problem, method: Method, n_paths: int, level: int, seed)
     sde = numpy_path(problem.sde) if method.path == "numpy" else problem.sde
     start = time.perf_counter()
     try:
-        if method.path == "baseline":
+        if method.path == "baseline":  # Lévy areas only for a scheme that reads them, as srkmk does
+            areas = problem.sde.n_noise > 1 and method.solver.scheme.needs_iterated
+            (grids,) = brownian.blocks(range(n_paths), 2**level, (1,), I10=True, areas=areas)
             with np.errstate(over="ignore", invalid="ignore"):
-                finished = bool(np.isfinite(_baseline(problem, method, brownian.increments())).all())
+                finished = bool(np.isfinite(_baseline(problem, method, grids[1])).all())
         else:
             simulate(sde, problem.y0, [(method.solver, 2**level)], brownian, workers=1)
             finished = True
