@@ -11,5 +11,5 @@ chapters:
   - file: notebooks/07_weak_convergence
   - file: notebooks/08_magnetisation
   - file: notebooks/09_work_precision
-  - file: book/reproduction
+  - file: notebooks/99_reproduction   # last: it reads every chapter's records
   - file: book/bibliography

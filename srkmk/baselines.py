@@ -31,6 +31,7 @@ import numpy as np
 from . import _validation as check
 from .brownian import Increments
 from .models.auv import AUVParameters
+from .models.sphere import sphere_parameters
 from .tableaux import get_scheme
 
 
@@ -315,13 +316,8 @@ def sphere_fields(kappa: float = 1.0, sigma: float = 1.0, axis=(0.0, 0.0, 1.0)) 
     drift : callable ``(3, paths) -> (3, paths)``
     column : callable ``(k, (3, paths)) -> (3, paths)``, k = 0, 1, 2
     """
-    if isinstance(kappa, bool) or not isinstance(kappa, (int, float)) or not np.isfinite(kappa) or kappa < 0:
-        raise ValueError(f"`kappa` must be a finite number >= 0, got {kappa!r}.")
-    sigma = check.positive_float("sigma", sigma)
-    a = check.real_array("axis", axis)
-    if a.shape != (3,) or not np.linalg.norm(a) > 0:
-        raise ValueError(f"`axis` must be a nonzero vector of shape (3,), got {axis!r}.")
-    a = (a / np.linalg.norm(a))[:, None]
+    kappa, sigma, a = sphere_parameters(kappa, sigma, axis)
+    a = a[:, None]
     kappa, s2 = float(kappa), sigma * sigma
 
     def drift(x):

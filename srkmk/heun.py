@@ -26,10 +26,11 @@ import numpy as np
 
 from . import _validation as check
 from .brownian import BrownianPaths
-from .convergence import SchemeConvergence, bootstrap_orders, fit_order
-from .convergence import _levels as check_levels
-from .integrate import Solver, simulate
+from .convergence import SchemeConvergence
+from .integrate import simulate
 from .sde import ManifoldSDE
+from .solver import Solver
+from .studies import check_levels
 
 #: Doubles of increments per block of time steps.
 _BLOCK_BUDGET = 2**22
@@ -131,7 +132,8 @@ def stochastic_heun(sde: ManifoldSDE, y0, brownian: BrownianPaths, n_steps: int 
 
 def heun_convergence(sde: ManifoldSDE, y0, T: float, levels, reference: Solver, ref_level: int, *,
                      n_paths: int = 100, seed=0, renormalise: bool = True, levy_area: str = "mr",
-                     claim: float = 0.5, label: str | None = None, n_bootstrap: int = 2000) -> SchemeConvergence:
+                     claim: float = 0.5, label: str | None = None, n_bootstrap: int = 2000,
+                     rule: str = "claim") -> SchemeConvergence:
     """Strong errors of Heun at Δ = T 2^-ℓ against an srkmk reference on the same Brownian paths.
 
     The paths are those of :func:`srkmk.strong_convergence` with the same ``n_paths``, ``T``,
@@ -147,6 +149,9 @@ def heun_convergence(sde: ManifoldSDE, y0, T: float, levels, reference: Solver, 
         The order the result is judged against (its ``expected``): ½ for non-commutative noise.
     label : str, optional
         Default "Heun (renormalised)" or "Heun".
+    rule : str
+        How the order is judged against ``claim`` (:func:`srkmk.verdict`); "claim" by default,
+        since ½ is the literature's order for Heun on non-commutative noise.
 
     Returns
     -------
@@ -166,17 +171,5 @@ def heun_convergence(sde: ManifoldSDE, y0, T: float, levels, reference: Solver, 
     finals = [stochastic_heun(sde, y0, brownian, 2**level, renormalise=renormalise) for level in levels]
     path_errors = np.stack([np.linalg.norm(y.reshape(n_paths, -1) - ref, axis=1) for y in finals], axis=1)
     dt = np.array([float(T) * 2.0**-level for level in levels])
-    boot = bootstrap_orders(dt, path_errors, n_bootstrap)
-    errors = path_errors.mean(axis=0)
-    return SchemeConvergence(
-        label=label or ("Heun (renormalised)" if renormalise else "Heun"),
-        q=None,
-        dt=dt.tolist(),
-        errors=errors.tolist(),
-        errors_se=(path_errors.std(axis=0, ddof=1) / np.sqrt(n_paths)).tolist(),
-        order=fit_order(dt, errors),
-        order_ci=np.percentile(boot, [2.5, 97.5]).tolist(),
-        order_se=float(boot.std(ddof=1)),
-        expected=claim,
-        form="ambient",
-    )
+    return SchemeConvergence.from_errors(label or ("Heun (renormalised)" if renormalise else "Heun"), dt,
+                                         path_errors, claim, n_bootstrap=n_bootstrap, rule=rule)

@@ -31,10 +31,11 @@ as ζ (m × n), η (m × n), Ψ (m), G (m(m−1)/2, upper triangle row by row); 
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
-from . import _kernels
+from . import _path_kernels
 from . import _validation as check
 
 #: Ways to obtain the Lévy areas on every grid of a Brownian path.
@@ -54,6 +55,19 @@ def mr_terms(m: int, h: float) -> int:
     return max(1, math.ceil(math.sqrt(m) / (math.sqrt(12.0) * math.pi * math.sqrt(h))))
 
 
+def i10(h: float, dW: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """The iterated integral I_(k,0) = ∫ (W_k(s) − W_k(t)) ds over a step of length ``h``.
+
+    Given ΔW_k it is Gaussian with mean h ΔW_k / 2 and variance h³/12, so with ζ_k ~ N(0, 1)
+    independent of ΔW (Kloeden & Platen 1992, Sec. 10.4):
+
+        I_(k,0) = ½ h (ΔW_k + √h ζ_k / √3).
+
+    ``dW`` and ``zeta`` have the same shape (any), and so has the result.
+    """
+    return 0.5 * h * (dW + np.sqrt(h) * zeta / np.sqrt(3.0))
+
+
 def mr_error_bound(m: int, h: float, n: int) -> float:
     """Bound C/n, C = √m h/(√12 π), on the root-mean-square error of each simulated A_kl."""
     return math.sqrt(m) * h / (math.sqrt(12.0) * math.pi * n)
@@ -64,9 +78,11 @@ def mr_normals(m: int, n: int) -> int:
     return 2 * m * n + m + m * (m - 1) // 2
 
 
+@lru_cache(maxsize=None)
 def tail_scale(n: int) -> float:
-    # a_n = √(2 ψ'(n + 1)), ψ' the trigamma function: Σ_{r>n} 1/r² = ψ'(n + 1)
-    from scipy.special import polygamma  # imported on use: scipy costs 0.3 s of `import srkmk`
+    # a_n = √(2 ψ'(n + 1)), ψ' the trigamma function: Σ_{r>n} 1/r² = ψ'(n + 1); cached, since
+    # every block of every chunk asks for the same few n
+    from scipy.special import polygamma  # deferred: scipy costs 0.3 s of `import srkmk`
 
     return math.sqrt(2.0 * float(polygamma(1, n + 1)))
 
@@ -122,7 +138,7 @@ def mr_areas(xi: np.ndarray, normals: np.ndarray, n: int, h: float) -> np.ndarra
     lead = xi.shape[:-1]
     rows = np.ascontiguousarray(xi).reshape(-1, m)
     draws = np.ascontiguousarray(normals).reshape(rows.shape[0], -1)
-    return _kernels.mr_areas(rows, draws, n, h, tail_scale(n)).reshape(lead + (m, m))
+    return _path_kernels.mr_areas(rows, draws, n, h, tail_scale(n)).reshape(lead + (m, m))
 
 
 def iterated_integrals(dW: np.ndarray, area: np.ndarray | None, h: float) -> np.ndarray:

@@ -42,19 +42,26 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from . import _validation as check
+from .actions import left_multiplication
+from .ensemble import expectation
+from .lie import so3
 from . import baselines
 from .brownian import BrownianPaths, Increments
-from .integrate import Solver, simulate
-from .models.auv import auv_sde, initial_value
+from .integrate import simulate
+from .models.auv import auv_initial_value, auv_sde
 from .models.sphere import sphere_sde
-from .records import machine
+from .records import load_average, machine
 from .sde import ManifoldSDE
+from .solver import Solver
+from .studies import check_levels
+from .weak import quadrature_mean
 
 #: A target ε is resolved when the reference's estimated error is at most this fraction of ε.
 REFERENCE_MARGIN = 0.1
@@ -131,7 +138,7 @@ class Problem:
 
 def auv_problem(T: float = 1.0) -> Problem:
     """The underwater vehicle of the paper's Sec. 4 (m = 1), from its y_0."""
-    return Problem("AUV on se(3)*, m = 1", auv_sde(), initial_value(), check.positive_float("T", T),
+    return Problem("AUV on se(3)*, m = 1", auv_sde(), auv_initial_value(), check.positive_float("T", T),
                    baselines.auv_fields())
 
 
@@ -398,7 +405,7 @@ class WorkPrecision:
     def plot(self, ax=None, x: str = "seconds", methods: Sequence[str] | None = None):
         """Error against median time (``x="seconds"``) or against the step (``x="dt"``, base-2
         axis), log–log, one line per method, the targets as grey lines; returns the Axes."""
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # deferred: matplotlib is heavy and needed only to plot
 
         if x not in ("seconds", "dt"):
             raise ValueError(f"`x` must be 'seconds' or 'dt', got {x!r}.")
@@ -501,14 +508,14 @@ def cheapest_schemes(methods: dict, targets: Sequence[float], resolved: Sequence
 
 # --- the strong study ---------------------------------------------------------------------------
 
-def _check_levels(levels) -> list[int]:
-    if isinstance(levels, (str, bytes)) or not hasattr(levels, "__iter__"):
-        raise ValueError(f"`levels` must be a sequence of integers ℓ >= 0 (Δ = T 2^-ℓ), got {levels!r}.")
-    levels = list(levels)
-    if len(levels) < 2 or any(isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0 for v in levels) \
-            or len(set(levels)) != len(levels):
-        raise ValueError(f"`levels` must hold at least two distinct integers ℓ >= 0, got {levels!r}.")
-    return sorted(int(v) for v in levels)
+def _seed_and_targets(seed, targets) -> tuple[int, np.ndarray]:
+    """``seed`` (an int >= 0) and ``targets`` (positive errors, (K,)) checked."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"`seed` must be a non-negative integer, got {seed!r}.")
+    targets = check.real_array("targets", targets, ndim=1)
+    if len(targets) == 0 or not (targets > 0).all():
+        raise ValueError(f"`targets` must be a non-empty list of positive errors, got {targets.tolist()}.")
+    return int(seed), targets
 
 
 def strong_work_precision(problem: Problem, methods: Sequence[Method], levels, reference: Solver, ref_level: int,
@@ -551,20 +558,16 @@ def strong_work_precision(problem: Problem, methods: Sequence[Method], levels, r
     labels = [m.label for m in methods]
     if len(set(labels)) != len(labels):
         raise ValueError(f"`methods` must have distinct labels, got {labels}.")
-    levels = _check_levels(levels)
+    levels = sorted(check_levels(levels))
     check.instance("reference", reference, Solver, "srkmk.Solver('SRIW1', q=None)")
     ref_level = check.positive_int("ref_level", ref_level)
     if ref_level <= max(levels):
         raise ValueError(f"`ref_level` must exceed every one of `levels` (max {max(levels)}), got {ref_level}.")
     n_paths = check.positive_int("n_paths", n_paths)
     rounds = check.positive_int("rounds", rounds)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"`seed` must be a non-negative integer, got {seed!r}.")
-    targets = check.real_array("targets", targets, ndim=1)
-    if len(targets) == 0 or not (targets > 0).all():
-        raise ValueError(f"`targets` must be a non-empty list of positive errors, got {targets.tolist()}.")
+    seed, targets = _seed_and_targets(seed, targets)
     say = progress or (lambda message: None)
-    start, load0 = time.perf_counter(), _load()
+    start, load0 = time.perf_counter(), load_average()
     sde, T, m = problem.sde, problem.T, problem.sde.n_noise
     for method in methods:
         method.solver.scheme.check_noise(m)
@@ -642,15 +645,8 @@ def strong_work_precision(problem: Problem, methods: Sequence[Method], levels, r
                    "estimated_against_level": ref_level + 1, "margin": REFERENCE_MARGIN,
                    "state_norm": float(np.linalg.norm(ref, axis=1).mean()),
                    "levy_area": brownian.levy_area, "n_terms": brownian.n_terms},
-        rounds=rounds, machine={**machine(), "numba_cache": cache}, load=[load0, _load()],
+        rounds=rounds, machine={**machine(), "numba_cache": cache}, load=[load0, load_average()],
         wall_time_s=time.perf_counter() - start)
-
-
-def _load():
-    try:
-        return float(os.getloadavg()[0])
-    except OSError:
-        return None
 
 
 # --- the weak study -----------------------------------------------------------------------------
@@ -702,10 +698,8 @@ class WeakMethodResult:
 
 def so3_weak_problem(T: float = 1.0):
     """The weak chapter's SO(3) test: ``(sde, y0, exact)`` with E y(T) = exp(T(f̂_0 + ½ f̂_1²)) y_0."""
-    from scipy.linalg import expm
+    from scipy.linalg import expm  # deferred: scipy.linalg is heavy
 
-    from .actions import left_multiplication
-    from .lie import so3
 
     T = check.positive_float("T", T)
     sde = ManifoldSDE.affine(left_multiplication(so3), np.zeros((2, 3, 9)), np.array([SO3_F0, SO3_F1]))
@@ -720,7 +714,6 @@ def _ambient_quadrature_mean(scheme, T: float, n_steps: int, nodes: int = 40) ->
     Y_{n+1} = R Y_n with R the step applied to Y = I; the steps are independent and
     E Y_N = (E R)^N Y_0, E R over the two Gaussians of (ΔW, I_(1,0)) (as in the weak chapter).
     """
-    from .lie import so3
 
     F0, F1 = so3.hat(np.array(SO3_F0)), so3.hat(np.array(SO3_F1))
     A = F0 + 0.5 * F1 @ F1
@@ -772,23 +765,16 @@ def weak_work_precision(levels, n_paths: int, *, T: float = 1.0, targets=(1e-2, 
     WorkPrecision
         ``kind = "weak"``; ``methods`` hold :class:`WeakMethodResult`.
     """
-    import warnings
 
-    from .ensemble import expectation
-    from .weak import quadrature_mean
 
-    levels = _check_levels(levels)
+    levels = sorted(check_levels(levels))
     n_paths = check.positive_int("n_paths", n_paths)
     rounds = check.positive_int("rounds", rounds)
     T = check.positive_float("T", T)
     check.flag("ambient", ambient)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"`seed` must be a non-negative integer, got {seed!r}.")
-    targets = check.real_array("targets", targets, ndim=1)
-    if len(targets) == 0 or not (targets > 0).all():
-        raise ValueError(f"`targets` must be a non-empty list of positive errors, got {targets.tolist()}.")
+    seed, targets = _seed_and_targets(seed, targets)
     say = progress or (lambda message: None)
-    start, load0, cache = time.perf_counter(), _load(), machine()["numba_cache"]
+    start, load0, cache = time.perf_counter(), load_average(), machine()["numba_cache"]
     sde, y0, exact = so3_weak_problem(T)
     solvers = {"gEM": Solver("EM"), "gSRK1": Solver("SRI2"), "gSRK1.5 (q = 2)": Solver("SRIW1", q=2),
                "gSRK1.5 (closed form)": Solver("SRIW1", q=None)}
@@ -805,7 +791,7 @@ def weak_work_precision(levels, n_paths: int, *, T: float = 1.0, targets=(1e-2, 
         return time.perf_counter() - begin, float(np.sqrt(stats.variance.sum()))
 
     with warnings.catch_warnings():  # at Δ near 1 a few nodes and paths leave the dexp⁻¹ series' radius
-        warnings.filterwarnings("ignore", message=r"the dexp\^\{-1\} series", category=RuntimeWarning)
+        warnings.filterwarnings("ignore", message="the dexp⁻¹ series", category=RuntimeWarning)
         first = {label: run(s, min(4, n_paths), levels[0])[0] for label, s in solvers.items()}
         bias = {}
         for label, s in solvers.items():
@@ -840,7 +826,7 @@ def weak_work_precision(levels, n_paths: int, *, T: float = 1.0, targets=(1e-2, 
         cheapest=rows, rule=RULE.replace("mean error", "exact bias") + "; cost projected to N(Δ) paths",
         reference={"label": "exact mean exp(T(f0^ + f1^2/2)) y0; bias by 40 x 40-node Gauss-Hermite quadrature",
                    "level": None, "error_estimate": 0.0, "margin": None},
-        rounds=rounds, machine={**machine(), "numba_cache": cache}, load=[load0, _load()],
+        rounds=rounds, machine={**machine(), "numba_cache": cache}, load=[load0, load_average()],
         wall_time_s=time.perf_counter() - start,
         notes={"paths_rule": "N = ceil((3 * 1.96 * sigma / bias)^2): Monte Carlo half-width = bias / 3",
                "f0": list(SO3_F0), "f1": list(SO3_F1)})

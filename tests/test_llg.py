@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import srkmk as sk
+from srkmk import heun
 
 RNG = np.random.default_rng(20261218)
 CASES = [(np.array([0.3, -0.5, 1.1]), 0.4, 0.7), (np.array([0.0, 2.0, 0.0]), 0.05, 1.3),
@@ -176,7 +177,7 @@ def test_heun_uses_srkmks_increments():
                 pred = y + a * inc.h + np.einsum("pik,pk->pi", B, dW)
                 a2, B2 = F(pred)
                 y = y + 0.5 * (a + a2) * inc.h + 0.5 * np.einsum("pik,pk->pi", B + B2, dW)
-            got = sk.stochastic_heun(sde, x0, brownian, 64 // factor)
+            got = heun.stochastic_heun(sde, x0, brownian, 64 // factor)
             assert np.abs(got - y).max() <= 1e-14, (method, factor)
 
 
@@ -184,8 +185,8 @@ def test_heun_norm():
     sde = sk.llg_sde((0.0, 0.0, 1.0), 0.5, 0.8)
     brownian = sk.BrownianPaths(50, 3, 2.0, 256, seed=9)
     x0 = np.array([1.0, 0.0, 0.0])
-    free = sk.stochastic_heun(sde, x0, brownian, 64, save_trajectory=True)
-    fixed = sk.stochastic_heun(sde, x0, brownian, 64, renormalise=True, save_trajectory=True)
+    free = heun.stochastic_heun(sde, x0, brownian, 64, save_trajectory=True)
+    fixed = heun.stochastic_heun(sde, x0, brownian, 64, renormalise=True, save_trajectory=True)
     assert free.shape == fixed.shape == (65, 50, 3)
     assert np.abs(np.linalg.norm(fixed, axis=-1) - 1).max() <= 1e-15 * 4
     assert np.abs(np.linalg.norm(free, axis=-1) - 1).max() >= 1e-4
@@ -199,7 +200,7 @@ def test_heun_strong_order_is_one_half_and_gsrk1_one():
     sde = sk.llg_sde(field, alpha, sk.llg_sigma(2.0, alpha, field))
     x0 = np.array([1.0, 0.0, 0.0])
     ref, levels, kw = sk.Solver("SRI2"), range(3, 9), {"n_paths": 200, "seed": 3}
-    res = sk.heun_convergence(sde, x0, 1.0, levels, ref, 12, **kw)
+    res = heun.heun_convergence(sde, x0, 1.0, levels, ref, 12, **kw)
     study = sk.strong_convergence(sde, x0, 1.0, {"gSRK1": sk.Solver("SRI2")}, levels, ref, 12, **kw)
     assert sk.verdict(res.order_ci, 0.5) == "reproduces", res.order_ci
     assert sk.verdict(study.schemes["gSRK1"].order_ci, 1.0) == "reproduces", study.schemes["gSRK1"].order_ci
@@ -231,12 +232,12 @@ BAD = [
     (lambda: sk.boltzmann_density(0.0, -1.0), "xi"),
     (lambda: sk.boltzmann_density(1.5, 1.0), "x"),
     (lambda: sk.llg_equation(np.ones((2, 2)), (0, 0, 1.0), 0.1, 0.5), "m"),
-    (lambda: sk.stochastic_heun(sk.llg_sde(), np.ones(3), sk.BrownianPaths(2, 3, 1.0, 8), 3), "n_steps"),
-    (lambda: sk.stochastic_heun(sk.llg_sde(), np.ones(2), sk.BrownianPaths(2, 3, 1.0, 8)), "y0"),
-    (lambda: sk.stochastic_heun(sk.llg_sde(), np.ones(3), sk.BrownianPaths(2, 2, 1.0, 8)), "brownian"),
-    (lambda: sk.stochastic_heun(sk.llg_sde(), np.zeros(3), sk.BrownianPaths(2, 3, 1.0, 8), renormalise=True),
+    (lambda: heun.stochastic_heun(sk.llg_sde(), np.ones(3), sk.BrownianPaths(2, 3, 1.0, 8), 3), "n_steps"),
+    (lambda: heun.stochastic_heun(sk.llg_sde(), np.ones(2), sk.BrownianPaths(2, 3, 1.0, 8)), "y0"),
+    (lambda: heun.stochastic_heun(sk.llg_sde(), np.ones(3), sk.BrownianPaths(2, 2, 1.0, 8)), "brownian"),
+    (lambda: heun.stochastic_heun(sk.llg_sde(), np.zeros(3), sk.BrownianPaths(2, 3, 1.0, 8), renormalise=True),
      "y0"),
-    (lambda: sk.heun_convergence(sk.llg_sde(), np.ones(3), 1.0, [2, 3], sk.Solver("SRI2"), 3), "ref_level"),
+    (lambda: heun.heun_convergence(sk.llg_sde(), np.ones(3), 1.0, [2, 3], sk.Solver("SRI2"), 3), "ref_level"),
 ]
 
 
@@ -249,4 +250,4 @@ def test_bad_input_names_the_argument(call, name):
 def test_heun_blows_up_with_a_clear_error():
     sde = sk.llg_sde((0.0, 0.0, 1.0), 0.5, 30.0)
     with pytest.raises(ValueError, match="NaN or inf"):
-        sk.stochastic_heun(sde, np.array([1.0, 0, 0]), sk.BrownianPaths(200, 3, 8.0, 8, seed=1))
+        heun.stochastic_heun(sde, np.array([1.0, 0, 0]), sk.BrownianPaths(200, 3, 8.0, 8, seed=1))

@@ -17,6 +17,7 @@ import pytest
 
 import srkmk as sk
 from srkmk import baselines
+from srkmk import workprecision as wp
 from srkmk.workprecision import (REFERENCE_MARGIN, Method, numpy_path, so3_weak_problem,
                                  _ambient_quadrature_mean)
 
@@ -31,7 +32,7 @@ def _relative(a, b):
 @pytest.mark.parametrize("scheme", AUV_SCHEMES)
 def test_auv_baseline_equals_srkmk_ambient_on_shared_paths(scheme):
     """On a grid 4 times coarser than the path's (increments aggregated by Chen's relation)."""
-    sde, y0 = sk.auv_sde(), sk.initial_value()
+    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
     paths = sk.BrownianPaths(37, 1, 1.0, 2**9, seed=11)
     ours = sk.simulate(sde, y0, [(sk.Solver(scheme, form="ambient"), 2**7)], paths)[0]
     data = baselines.component_major(paths.increments(factor=4))
@@ -71,7 +72,7 @@ def test_baseline_fields_are_the_sdes_ambient_coefficients():
 
 
 def test_numpy_path_gives_the_compiled_numbers():
-    sde, y0 = sk.auv_sde(), sk.initial_value()
+    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
     plain = numpy_path(sde)
     assert plain.compiled is None and sde.compiled is not None
     paths = sk.BrownianPaths(9, 1, 1.0, 2**6, seed=1)
@@ -101,7 +102,7 @@ def test_cheapest_schemes_on_synthetic_data():
         "fast and rough": _result([1, 2, 3], [0.5, 5e-2, 5e-3], [0.1, 0.2, 0.4]),
         "blew up": _result([1, 2, 3], [None, 2e-3, 2e-4], [None, 1.5, 3.0]),
     }
-    rows = sk.cheapest_schemes(methods, [1e-1, 1e-2, 1e-3, 1e-4, 1e-5],
+    rows = wp.cheapest_schemes(methods, [1e-1, 1e-2, 1e-3, 1e-4, 1e-5],
                                resolved=[True, True, True, True, False])
     by_eps = {row["eps"]: row for row in rows}
     assert by_eps[1e-1]["label"] == "fast and rough" and by_eps[1e-1]["level"] == 2
@@ -114,22 +115,22 @@ def test_cheapest_schemes_on_synthetic_data():
     assert by_eps[1e-4]["runner_up"] is None                     # 2e-4 does not reach 1e-4
     assert by_eps[1e-5]["resolved"] is False and by_eps[1e-5]["label"] is None
     # a target no point reaches
-    (row,) = sk.cheapest_schemes(methods, [1e-6])
+    (row,) = wp.cheapest_schemes(methods, [1e-6])
     assert row["resolved"] and row["label"] is None
 
 
 def test_cheapest_schemes_takes_the_cheaper_point_not_the_finer_one():
     """Noisy timings can make a finer step faster; the rule takes the cheaper measured point."""
     methods = {"a": _result([1, 2], [1e-3, 1e-4], [0.5, 0.3])}
-    (row,) = sk.cheapest_schemes(methods, [1e-2])
+    (row,) = wp.cheapest_schemes(methods, [1e-2])
     assert row["level"] == 2 and row["seconds"] == 0.3
 
 
 def test_a_small_study_is_consistent_and_serialisable():
-    problem = sk.auv_problem()
+    problem = wp.auv_problem()
     methods = [Method("gSRK1.5", sk.Solver("SRIW1")),
                Method("SRIW1, numpy baseline", sk.Solver("SRIW1", form="ambient"), "baseline", min_level=4)]
-    study = sk.strong_work_precision(problem, methods, [3, 4, 5], sk.Solver("SRIW1", q=None), 7, 6,
+    study = wp.strong_work_precision(problem, methods, [3, 4, 5], sk.Solver("SRIW1", q=None), 7, 6,
                                      targets=[1.0, 1e-1, 1e-9], rounds=2, seed=4)
     text = json.dumps(study.to_dict(), allow_nan=False)
     back = json.loads(text)
@@ -149,9 +150,9 @@ def test_a_small_study_is_consistent_and_serialisable():
 def test_a_scheme_that_blows_up_is_recorded_not_fatal():
     """Ambient SRK1 on the vehicle blows up at coarse steps on some paths (at Δ = 2^-4 on the
     timing paths of seed 5, measured); blown-up levels get no error or no time, the others are kept."""
-    problem = sk.auv_problem()
+    problem = wp.auv_problem()
     methods = [Method("SRK1 (ambient)", sk.Solver("SRI2", form="ambient")), Method("gEM", sk.Solver("EM"))]
-    study = sk.strong_work_precision(problem, methods, [3, 4, 5], sk.Solver("SRIW1", q=None), 7, 50,
+    study = wp.strong_work_precision(problem, methods, [3, 4, 5], sk.Solver("SRIW1", q=None), 7, 50,
                                      targets=[1.0], rounds=1, seed=4)
     res = study.methods["SRK1 (ambient)"]
     lost = [e is None or t is None for e, t in zip(res.errors, res.seconds)]
@@ -161,7 +162,7 @@ def test_a_scheme_that_blows_up_is_recorded_not_fatal():
 
 
 def test_bad_input_names_the_argument():
-    problem = sk.auv_problem()
+    problem = wp.auv_problem()
     ok = [Method("gEM", sk.Solver("EM"))]
     ref = sk.Solver("SRIW1", q=None)
     with pytest.raises(ValueError, match="`path`"):
@@ -175,38 +176,38 @@ def test_bad_input_names_the_argument():
     with pytest.raises(TypeError, match="`solver`"):
         Method("x", "EM")
     with pytest.raises(ValueError, match="`ref_level`"):
-        sk.strong_work_precision(problem, ok, [3, 4], ref, 4, 4)
+        wp.strong_work_precision(problem, ok, [3, 4], ref, 4, 4)
     with pytest.raises(ValueError, match="`levels`"):
-        sk.strong_work_precision(problem, ok, [3], ref, 6, 4)
+        wp.strong_work_precision(problem, ok, [3], ref, 6, 4)
     with pytest.raises(ValueError, match="`methods`"):
-        sk.strong_work_precision(problem, ok + ok, [3, 4], ref, 6, 4)
+        wp.strong_work_precision(problem, ok + ok, [3, 4], ref, 6, 4)
     with pytest.raises(ValueError, match="`methods`"):
-        sk.strong_work_precision(problem, [Method("gEM", sk.Solver("EM"), max_level=2)], [3, 4], ref, 6, 4)
+        wp.strong_work_precision(problem, [Method("gEM", sk.Solver("EM"), max_level=2)], [3, 4], ref, 6, 4)
     with pytest.raises(ValueError, match="`targets`"):
-        sk.strong_work_precision(problem, ok, [3, 4], ref, 6, 4, targets=[0.1, -1.0])
+        wp.strong_work_precision(problem, ok, [3, 4], ref, 6, 4, targets=[0.1, -1.0])
     with pytest.raises(ValueError, match="`n_paths`"):
-        sk.strong_work_precision(problem, ok, [3, 4], ref, 6, 0)
+        wp.strong_work_precision(problem, ok, [3, 4], ref, 6, 0)
     with pytest.raises(ValueError, match="`rounds`"):
-        sk.strong_work_precision(problem, ok, [3, 4], ref, 6, 4, rounds=0)
+        wp.strong_work_precision(problem, ok, [3, 4], ref, 6, 4, rounds=0)
     with pytest.raises(ValueError, match="`seed`"):
-        sk.strong_work_precision(problem, ok, [3, 4], ref, 6, 4, seed=-1)
+        wp.strong_work_precision(problem, ok, [3, 4], ref, 6, 4, seed=-1)
     with pytest.raises(TypeError, match="`problem`"):
-        sk.strong_work_precision(sk.auv_sde(), ok, [3, 4], ref, 6, 4)
+        wp.strong_work_precision(sk.auv_sde(), ok, [3, 4], ref, 6, 4)
     with pytest.raises(ValueError, match="`targets`"):
-        sk.cheapest_schemes({"a": _result([1], [0.1], [1.0])}, [])
+        wp.cheapest_schemes({"a": _result([1], [0.1], [1.0])}, [])
     with pytest.raises(ValueError, match="`resolved`"):
-        sk.cheapest_schemes({"a": _result([1], [0.1], [1.0])}, [0.1], resolved=[True, False])
+        wp.cheapest_schemes({"a": _result([1], [0.1], [1.0])}, [0.1], resolved=[True, False])
     with pytest.raises(ValueError, match=r"`methods\['a'\]`"):
-        sk.cheapest_schemes({"a": _result([1, 2], [0.1], [1.0])}, [0.1])
+        wp.cheapest_schemes({"a": _result([1, 2], [0.1], [1.0])}, [0.1])
     with pytest.raises(ValueError, match="`n_paths`"):
-        sk.weak_work_precision([0, 1], 0)
+        wp.weak_work_precision([0, 1], 0)
     with pytest.raises(ValueError, match="`levels`"):
-        sk.weak_work_precision([0, 0], 10)
+        wp.weak_work_precision([0, 0], 10)
 
 
 def test_baseline_bad_input_names_the_argument():
     drift, diffusion = baselines.auv_fields()
-    y0 = sk.initial_value()
+    y0 = sk.auv_initial_value()
     dW = np.zeros((4, 3))
     with pytest.raises(ValueError, match="`I10`"):
         baselines.sri_scalar_noise("SRIW1", drift, diffusion, y0, 0.1, dW)

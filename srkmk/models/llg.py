@@ -64,6 +64,8 @@ def _sigma(sigma) -> float:
 
 
 def _xi(xi) -> np.ndarray:
+    if isinstance(xi, bool):
+        raise ValueError(f"`xi` must be a number or an array of numbers >= 0, got {xi!r}.")
     x = check.real_array("xi", xi, finite=False)
     if not np.all(np.isfinite(x)) or np.any(x < 0):
         raise ValueError(f"`xi` must be finite and >= 0 (ξ = 2α|h| / (σ²(1 + α²))), got {xi!r}.")

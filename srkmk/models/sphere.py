@@ -37,20 +37,19 @@ def sphere_sde(kappa: float = 1.0, sigma: float = 1.0, axis=(0.0, 0.0, 1.0)) -> 
     axis : array, shape (3,)
         The direction a (normalised here).
     """
-    if isinstance(kappa, bool) or not isinstance(kappa, (int, float)) or not np.isfinite(kappa) or kappa < 0:
-        raise ValueError(f"`kappa` must be a finite number >= 0, got {kappa!r}.")
-    sigma = check.positive_float("sigma", sigma)
-    a = check.real_array("axis", axis)
-    if a.shape != (3,) or not np.linalg.norm(a) > 0:
-        raise ValueError(f"`axis` must be a nonzero vector of shape (3,), got {axis!r}.")
-    a = a / np.linalg.norm(a)
+    kappa, sigma, a = sphere_parameters(kappa, sigma, axis)
     L = np.zeros((4, 3, 3))
     L[0] = -float(kappa) * so3.hat(a)  # κ x × a = −κ â x
     c = np.vstack([np.zeros(3), sigma * np.eye(3)])
     return ManifoldSDE.affine(rotation(), L, c)
 
 
-def stationary_mean(kappa: float, sigma: float) -> float:
-    """E[a·x] under the stationary von Mises–Fisher law, coth c − 1/c with c = 2κ/σ²."""
-    c = 2.0 * kappa / sigma**2
-    return 1.0 / np.tanh(c) - 1.0 / c if c > 0 else 0.0
+def sphere_parameters(kappa, sigma, axis) -> tuple[float, float, np.ndarray]:
+    """(κ, σ, a) checked: κ ≥ 0 and σ > 0 finite, and the unit vector a (3,) along ``axis``."""
+    if isinstance(kappa, bool) or not isinstance(kappa, (int, float)) or not np.isfinite(kappa) or kappa < 0:
+        raise ValueError(f"`kappa` must be a finite number >= 0, got {kappa!r}.")
+    sigma = check.positive_float("sigma", sigma)
+    a = check.real_array("axis", axis)
+    if a.shape != (3,) or not np.linalg.norm(a) > 0:
+        raise ValueError(f"`axis` must be a nonzero vector of shape (3,), got {axis!r}.")
+    return float(kappa), sigma, a / np.linalg.norm(a)
