@@ -170,10 +170,10 @@ def test_claims_are_recorded(out):
     claims = read_json(out, "claims.json")
     assert claims["chapter"] == NAME
     rows = claims["claims"]
-    controls = [r for r in rows if r["rule"] == "control"]
-    assert len(controls) == 6
-    assert all(r["verdict"] == "reproduces" and r["measured"] <= 1e-12 for r in controls)
-    orders = [r for r in rows if r["rule"] == "claim"]
+    agreements = [r for r in rows if r["rule"] == "bound"]
+    assert len(agreements) == 6
+    assert all(r["verdict"] == "holds" and r["measured"] <= 1e-12 for r in agreements)
+    orders = [r for r in rows if r["rule"] == "tableau"]
     assert len(orders) == 8
     for r in orders:
         assert r["lo"] <= r["measured"] <= r["hi"], r
