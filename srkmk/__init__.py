@@ -18,7 +18,10 @@ The flat public namespace; see the modules for details:
 * :mod:`srkmk.weak` — weak-convergence studies with Monte Carlo error bars
 * :mod:`srkmk.weak_checks` — exact weak errors by quadrature; the cost of a weak accuracy
 * :mod:`srkmk.scaling` — a study on local dask clusters: bit-identity, CPU time, load
-* :mod:`srkmk.models` — the underwater vehicle of Sec. 4; Brownian motion on S²
+* :mod:`srkmk.models` — the underwater vehicle of Sec. 4; Brownian motion on S²; the stochastic
+  Landau–Lifshitz–Gilbert equation (thermal magnetisation)
+* :mod:`srkmk.heun`, :mod:`srkmk.baselines` — baselines: ambient stochastic Heun; fair numpy SRI
+* :mod:`srkmk.workprecision` — wall time against strong and weak error, on shared paths
 * :mod:`srkmk.records` — figures saved with their numbers; each chapter's claims and cost
 """
 from .actions import Action, isospectral, left_multiplication, rotation, se3_dual, translation
@@ -34,6 +37,8 @@ from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dex
 from .maps import AffineMaps, RowMaps
 from .models.auv import AUVParameters, auv_casimirs, auv_initial_value, auv_parameters, auv_sde
 from .models.sphere import sphere_sde
+from .models.llg import (Alignment, AlignmentHistogram, boltzmann_density, field_direction, langevin,
+                         llg_equation, llg_sde, llg_sigma, llg_xi, sphere_quadrature)
 from .records import Chapter, machine, save_figure, save_json
 from .sde import LieAlgebraSDE, ManifoldSDE, directional_derivative
 from .solver import DEFAULT_Q, DEFAULT_Q_SEVERAL_NOISES, Solver
@@ -52,7 +57,8 @@ __all__ = [
     "dexpinv_operator", "gl", "se3", "so", "so3",
     "AffineMaps", "RowMaps",
     "AUVParameters", "auv_casimirs", "auv_initial_value", "auv_parameters", "auv_sde",
-    "sphere_sde", "Chapter", "machine", "save_figure", "save_json",
+    "sphere_sde", "Alignment", "AlignmentHistogram", "boltzmann_density", "field_direction", "langevin",
+    "llg_equation", "llg_sde", "llg_sigma", "llg_xi", "sphere_quadrature", "Chapter", "machine", "save_figure", "save_json",
     "LieAlgebraSDE", "ManifoldSDE", "directional_derivative",
     "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "Solver",
     "EM", "SCHEMES", "SRI2", "SRIW1", "SRITableau", "get_scheme",

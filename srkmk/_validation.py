@@ -99,6 +99,8 @@ def real_array(name: str, value, shape_tail: tuple[int, ...] | None = None, *, f
     """Return ``value`` as a float array, checking its kind, trailing shape, rank and finiteness."""
     if np.iscomplexobj(value):
         raise ValueError(f"`{name}` must be real, got a complex array; pass its real part if that is meant.")
+    if isinstance(value, (str, bytes)) or getattr(value, "dtype", None) is not None and value.dtype.kind in "SU":
+        raise ValueError(f"`{name}` must be an array of real numbers, got text {value!r:.40}.")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:

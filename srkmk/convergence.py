@@ -108,20 +108,30 @@ class SchemeConvergence(SchemeRecord):
         """
         rule = check_rule(rule)
         check.instance("solver", solver, Solver, "srkmk.Solver('SRI2')")
+        return cls.from_errors(label, dt, path_errors, solver.scheme.strong_order, form=solver.form,
+                               q=solver.truncation_for(n_noise) if solver.form == "srkmk" else None,
+                               n_bootstrap=n_bootstrap, rule=rule)
+
+    @classmethod
+    def from_errors(cls, label: str, dt, path_errors, expected: float, *, form: str = "ambient",
+                    q: int | None = None, n_bootstrap: int = 2000, rule: str = "tableau") -> SchemeConvergence:
+        """:meth:`of` for a scheme that is not an srkmk :class:`Solver` (e.g. a baseline), judged
+        against the order ``expected``."""
+        rule = check_rule(rule)
         boot = bootstrap_orders(dt, path_errors, n_bootstrap)
         dt, path_errors = np.asarray(dt, dtype=float), np.asarray(path_errors, dtype=float)
         errors = path_errors.mean(axis=0)
         return cls(
             label=label,
-            q=solver.truncation_for(n_noise) if solver.form == "srkmk" else None,
+            q=q,
             dt=dt.tolist(),
             errors=errors.tolist(),
             errors_se=(path_errors.std(axis=0, ddof=1) / np.sqrt(path_errors.shape[0])).tolist(),
             order=fit_order(dt, errors),
             order_ci=np.percentile(boot, [2.5, 97.5]).tolist(),
             order_se=float(boot.std(ddof=1)),
-            expected=solver.scheme.strong_order,
-            form=solver.form,
+            expected=float(expected),
+            form=form,
             rule=rule,
         )
 

@@ -167,6 +167,14 @@ class Chapter:
         return cost
 
 
+def load_average() -> float | None:
+    """The 1-minute load average, or None where the platform has none."""
+    try:
+        return float(os.getloadavg()[0])
+    except OSError:
+        return None
+
+
 def machine() -> dict:
     """The machine as read now: ``cpu`` (model name), ``cores`` (usable), ``load`` (1, 5 and 15
     minute averages, or None) and ``numba_cache`` (``"cold"``, ``"warm"`` or ``"disabled"``)."""

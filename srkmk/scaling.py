@@ -16,27 +16,20 @@ from contextlib import contextmanager
 import numpy as np
 
 from . import _validation as check
-from .records import machine
-
-
-def _load() -> float | None:
-    try:
-        return os.getloadavg()[0]
-    except OSError:  # no load average on this platform
-        return None
+from .records import load_average, machine
 
 
 @contextmanager
 def meter():
     """Measure the block: yields a dict that on exit holds ``cpu_s`` (this process's CPU
     seconds) and ``load`` ([1-minute load average before, after])."""
-    record = {"load": [_load()]}
+    record = {"load": [load_average()]}
     start = time.process_time()
     try:
         yield record
     finally:
         record["cpu_s"] = time.process_time() - start
-        record["load"].append(_load())
+        record["load"].append(load_average())
 
 
 def _without_wall_time(study) -> dict:
@@ -81,11 +74,11 @@ def dask_scaling(run, reference, worker_counts, *, setup=None) -> dict:
                 Client(cluster) as client:
             if setup is not None:
                 client.run(setup)
-            load, cpu = _load(), client.run(time.process_time)
+            load, cpu = load_average(), client.run(time.process_time)
             study = run(executor=client)
             used = sum(t - cpu[w] for w, t in client.run(time.process_time).items())
             runs[f"dask, {n} worker" + "s" * (n > 1)] = {"workers": n, "wall_s": study.wall_time_s, "cpu_s": used,
-                                                       "load": [load, _load()]}
+                                                       "load": [load, load_average()]}
         if _without_wall_time(study) != expected:
             raise RuntimeError(f"the study on {n} dask worker(s) differs from the in-process run; results must "
                                "be bit-identical for any executor (a bug in srkmk: please report it).")

@@ -356,6 +356,36 @@ ENTRIES = [
     Entry("save_json", sk.save_json, {"directory": OUTPUTS, "name": "record", "data": {"a": 1}},
           {"directory": [("number", 3), ("None", None)], "name": [("empty", ""), ("path", "a/b"), ("number", 3)],
            "data": [("array", np.ones(2)), ("nan", {"a": math.nan}), ("object", object())]}),
+    # the stochastic LLG model (chapter 8)
+    Entry("llg_sde", sk.llg_sde, {"field": (0.0, 0.0, 1.0), "alpha": 0.1, "sigma": 0.5},
+          {"field": real_array(np.array([0.0, 0.0, 1.0])),
+           "alpha": [("negative", -0.1), ("nan", math.nan), ("string", "0.1"), ("None", None)],
+           "sigma": positive_real()}),
+    Entry("llg_equation", sk.llg_equation, {"m": np.array([[1.0, 0.0, 0.0]]), "field": (0.0, 0.0, 1.0),
+                                            "alpha": 0.1, "sigma": 0.5},
+          {"m": real_array(np.array([[1.0, 0.0, 0.0]])), "field": real_array(np.array([0.0, 0.0, 1.0])),
+           "alpha": [("negative", -0.1), ("None", None)], "sigma": positive_real()}),
+    Entry("llg_xi", sk.llg_xi, {"alpha": 0.1, "field": (0.0, 0.0, 1.0), "sigma": 0.5},
+          {"alpha": [("negative", -0.1), ("None", None)], "field": real_array(np.array([0.0, 0.0, 1.0])),
+           "sigma": positive_real()}),
+    Entry("llg_sigma", sk.llg_sigma, {"xi": 2.0, "alpha": 0.1, "field": (0.0, 0.0, 1.0)},
+          {"xi": positive_real(), "alpha": positive_real(),
+           "field": real_array(np.array([0.0, 0.0, 1.0])) + [("zero", np.zeros(3))]}),
+    Entry("field_direction", sk.field_direction, {"field": (0.0, 0.0, 2.0)},
+          {"field": real_array(np.array([0.0, 0.0, 2.0])) + [("zero", np.zeros(3))]}),
+    Entry("langevin", sk.langevin, {"xi": 2.0},
+          {"xi": [("negative", -0.1), ("nan", math.nan), ("inf", math.inf), ("string", "2"), ("None", None)]}),
+    Entry("boltzmann_density", sk.boltzmann_density, {"x": 0.5, "xi": 2.0},
+          {"x": [("outside [-1, 1]", 1.5), ("nan", math.nan), ("string", "x")],
+           "xi": [("negative", -1.0), ("nan", math.nan), ("None", None)]}),
+    Entry("sphere_quadrature", sk.sphere_quadrature, {"n_theta": 4, "n_phi": 8},
+          {"n_theta": positive_int(), "n_phi": positive_int()}),
+    Entry("Alignment", sk.Alignment, {"field": (0.0, 0.0, 1.0)},
+          {"field": real_array(np.array([0.0, 0.0, 1.0])) + [("zero", np.zeros(3))]}),
+    Entry("AlignmentHistogram", sk.AlignmentHistogram, {"field": (0.0, 0.0, 1.0), "edges": np.linspace(-1, 1, 5)},
+          {"field": [("zero", np.zeros(3)), ("None", None)],
+           "edges": real_array(np.linspace(-1, 1, 5), shape=False) + [("decreasing", np.linspace(1, -1, 5)),
+                                                                     ("not to 1", np.linspace(-1, 0.5, 5))]}),
     Entry("Chapter", sk.Chapter, {"name": "99_bad_input", "output_dir": OUTPUTS, "title": ""},
           {"name": [("empty", ""), ("number", 3), ("None", None)], "output_dir": [("number", 3), ("None", None)]}),
     Entry("Chapter.claim", sk.Chapter("99_bad_input", OUTPUTS).claim,
@@ -471,7 +501,8 @@ def test_every_public_callable_is_in_the_battery():
               "machine"}  # machine() takes no arguments
     public = {name for name in sk.__all__ if callable(getattr(sk, name)) and not isinstance(getattr(sk, name), type)
               or name in {"Action", "AffineMaps", "RowMaps", "ManifoldSDE", "Solver", "BrownianPaths",
-                          "Increments", "Statistics", "AUVParameters", "Chapter"}}
+                          "Increments", "Statistics", "AUVParameters", "Chapter", "Alignment",
+                          "AlignmentHistogram"}}
     assert public - exempt <= covered, sorted(public - exempt - covered)
 
 
