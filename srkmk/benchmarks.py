@@ -165,7 +165,7 @@ def kernel_rate(sde, y0, solver, n_paths, level, repeats=3, seed=1) -> float:
 
 def flops(n_paths: int, level: int, repeats: int) -> None:
     """Flops per path-step of each kernel (counted, :mod:`srkmk._flops`) and the rate they reach."""
-    sde, y0 = auv_sde(), initial_value()
+    sde, y0 = auv_sde(), auv_initial_value()
     ghz, scalar, simd = core_peaks()
     print(f"  one core at {ghz:.2f} GHz: peak {scalar:.1f} GFLOP/s scalar, {simd:.1f} with AVX2 (4 and 16 flops a "
           "cycle: two multiply and two add pipes, no FMA)")
