@@ -3,9 +3,12 @@
 All rates are path-steps per second on the underwater vehicle (T = 1), best of several
 repeats, measured in one process so that ratios are meaningful on a noisy machine.
 
-* **Throughput** at 1000 paths × 2^10 steps, one worker: srkmk's gEM, gSRK1, gSRK1.5 against a
-  hand-written, vectorised numpy implementation of the same scheme in R⁶ with the analytic
-  Itô drift of the AUV (:func:`numpy_auv`; it includes drawing its normals, as srkmk does).
+* **Throughput** at 1000 paths × 2^10 steps, one worker: srkmk's gEM, gSRK1, gSRK1.5 against
+  two numpy implementations of the same scheme in R⁶ with the analytic Itô drift of the AUV,
+  both timed with drawing their normals, as srkmk is: the old-style one (:func:`numpy_auv`,
+  paths first, normals drawn in the loop, ``hstack`` per field), kept so that the change of
+  baseline is visible, and the fair one (:func:`fair_numpy_rate`, :mod:`srkmk.baselines`:
+  component-major, increments drawn before the loop). The fair ratio is the one to quote.
 * **Flops**: per path-step of each kernel, counted as it executes (:mod:`srkmk._flops`), and the
   GFLOP/s the kernel alone reaches next to the core's scalar and AVX2 peaks (:func:`core_peaks`).
 * **Two workers**: gSRK1.5 on both cores against one: the median and spread of interleaved
@@ -32,7 +35,7 @@ import tracemalloc
 
 import numpy as np
 
-from . import _flops
+from . import _flops, baselines
 from .brownian import BrownianPaths
 from .convergence import strong_convergence
 from .ensemble import expectation
@@ -130,6 +133,22 @@ def numpy_rate(scheme, n_paths, level, repeats=3) -> float:
     return n_paths * 2**level / _best(lambda: numpy_auv(scheme, n_paths, 2**level), repeats)
 
 
+def fair_numpy_rate(scheme, n_paths, level, repeats=3, seed=1) -> float:
+    """Path-steps per second of the fair numpy baseline (:mod:`srkmk.baselines`): component-major
+    arrays, the increments drawn with numpy before the time loop (their drawing is timed too, as
+    srkmk's is)."""
+    drift, diffusion = baselines.auv_fields()
+    y0, n, h = auv_initial_value(), 2**level, 2.0**-level
+
+    def run(paths):
+        z = np.random.default_rng(seed).standard_normal((2, n, 1, paths))
+        dW = np.sqrt(h) * z[0]
+        baselines.sri_scalar_noise(scheme, drift, diffusion, y0, h, dW, i10(h, dW, z[1]))
+
+    run(8)
+    return n_paths * n / _best(lambda: run(n_paths), repeats)
+
+
 def core_peaks() -> tuple[float, float, float]:
     """(GHz, scalar and AVX2 peak GFLOP/s) of one core, by the model below.
 
@@ -184,9 +203,10 @@ def throughput(n_paths: int, level: int, repeats: int) -> dict:
     for label, solver in SRKMK.items():
         ours = srkmk_rate(sde, y0, solver, n_paths, level, repeats=repeats)
         base = numpy_rate(BASELINE[label], n_paths, level, repeats)
-        rows[label] = (ours, base)
-        print(f"  {label:8s} srkmk {ours / 1e6:6.2f}   numpy {BASELINE[label]:5s} {base / 1e6:6.2f}"
-              f"   ratio {ours / base:5.2f}")
+        fair = fair_numpy_rate(BASELINE[label], n_paths, level, repeats)
+        rows[label] = (ours, base, fair)
+        print(f"  {label:8s} srkmk {ours / 1e6:6.2f}   {BASELINE[label]:5s} numpy, old style {base / 1e6:5.2f} "
+              f"(ratio {ours / base:5.2f}), fair {fair / 1e6:5.2f} (ratio {ours / fair:5.2f})")
     closed = srkmk_rate(sde, y0, Solver("SRIW1", q=None), n_paths, level, repeats=repeats)
     ambient = srkmk_rate(sde, y0, Solver("SRIW1", form="ambient"), n_paths, level, repeats=repeats)
     print(f"  gSRK1.5 closed-form dexp^-1 {closed / 1e6:.2f};  srkmk ambient SRIW1 {ambient / 1e6:.2f}")

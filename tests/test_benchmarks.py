@@ -18,3 +18,14 @@ def test_numpy_baseline_is_the_same_scheme(scheme):
     # same formulas in a different order of operations, over 128 steps of the AUV
     np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-11)
     assert np.abs(theirs - sk.auv_initial_value()).max() > 0.1
+
+
+def test_the_benchmark_runs_end_to_end_at_a_tiny_size(capsys):
+    # every default section of `python -m srkmk.benchmarks` runs (a renamed name fails here, not
+    # in a user's hands); no timing is asserted
+    from srkmk import benchmarks
+
+    benchmarks.main(["--quick", "--paths", "64", "--level", "6"])
+    out = capsys.readouterr().out
+    for section in ("gSRK1.5", "fair", "Flops", "Both cores", "Cost against paths", "Several noises"):
+        assert section in out, section
