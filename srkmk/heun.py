@@ -27,14 +27,10 @@ import numpy as np
 from . import _validation as check
 from .brownian import BrownianPaths
 from .convergence import SchemeConvergence
-from .integrate import simulate
+from .integrate import block_steps, simulate
 from .sde import ManifoldSDE
 from .solver import Solver
 from .studies import check_levels
-
-#: Doubles of increments per block of time steps.
-_BLOCK_BUDGET = 2**22
-
 
 def _fields(sde: ManifoldSDE, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """F_0(y) (paths, D) and [F_1 … F_m](y) (paths, D, m) of the flattened states y (paths, D)."""
@@ -51,16 +47,6 @@ def heun_step(sde: ManifoldSDE, y: np.ndarray, h: float, dW: np.ndarray) -> np.n
     predictor = y + a * h + np.einsum("pdk,pk->pd", b, dW)
     a2, b2 = _fields(sde, predictor)
     return y + 0.5 * (a + a2) * h + 0.5 * np.einsum("pdk,pk->pd", b + b2, dW)
-
-
-def _block_steps(fine_steps: int, factor: int, doubles_per_fine_step: int) -> int:
-    """Fine steps per block: a multiple of ``factor`` dividing ``fine_steps`` within the budget."""
-    coarse = fine_steps // factor
-    best = 1
-    for d in range(1, coarse + 1):
-        if coarse % d == 0 and d * factor * doubles_per_fine_step <= _BLOCK_BUDGET:
-            best = d
-    return best * factor
 
 
 def stochastic_heun(sde: ManifoldSDE, y0, brownian: BrownianPaths, n_steps: int | None = None, *,
@@ -109,7 +95,7 @@ def stochastic_heun(sde: ManifoldSDE, y0, brownian: BrownianPaths, n_steps: int 
     if save_trajectory:
         trajectory[0] = y
     n = 0
-    block = _block_steps(brownian.n_steps, factor, 2 * P * sde.n_noise)
+    block = block_steps(brownian.n_steps, factor, 2 * P * sde.n_noise)
     for grids in brownian.blocks(range(P), block, (factor,), areas=False):
         inc = grids[factor]
         with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported below, per block

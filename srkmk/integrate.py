@@ -84,13 +84,13 @@ def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_path
         n_workers = available_cores() if workers is None else check.positive_int("workers", workers)
         chunk_paths = min(1000, -(-brownian.n_paths // n_workers))
     chunk_paths = check.positive_int("chunk_paths", chunk_paths)
-    block = _block_steps(brownian.n_steps, max(factors), chunk_paths * (3 * m + 2 * m * m))
+    block = block_steps(brownian.n_steps, max(factors), chunk_paths * (3 * m + 2 * m * m))
     task = ChunkTask(sde, state, runs, brownian, block, chunk_paths, save_trajectory, reduce)
     sde.check_maps(task.initial_states(range(min(4, brownian.n_paths))))
     return task
 
 
-def _block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, budget: int = 2**23) -> int:
+def block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, budget: int = 2**23) -> int:
     """Fine steps per block: a multiple of ``coarsest_factor`` that divides ``fine_steps``,
     at most about ``budget`` doubles of increments per block (but at least one coarse step)."""
     coarse_steps = fine_steps // coarsest_factor
