@@ -240,17 +240,6 @@ def _put(arr, i, offset, v):
     arr[i, offset], arr[i, offset + 1], arr[i, offset + 2] = v[0], v[1], v[2]
 
 
-@_helper
-def get3(vec, offset):
-    """Entries offset..offset+2 of a 1-d array as a tuple."""
-    return (vec[offset], vec[offset + 1], vec[offset + 2])
-
-
-@_helper
-def put3(vec, offset, v):
-    vec[offset], vec[offset + 1], vec[offset + 2] = v[0], v[1], v[2]
-
-
 # --- ψ(W) = I + pW + rW² and its derivatives at one row ---------------------------------
 
 @_helper
@@ -305,7 +294,7 @@ def _psi_d2(co, w, a, b, h):
     return add3(out, comb3(wa2 * wb2 * r2, wwh, 0.0, wwh))
 
 
-# --- Row helpers on tuples, shared by the batched kernels below and by srkmk._fused -------
+# --- Row helpers on tuples, shared by the batched kernels below and by srkmk._lanes --------
 
 ZERO3 = (0.0, 0.0, 0.0)
 
@@ -423,12 +412,6 @@ def se3_dual_act(sinc, b, c, w, u, pi, p):
     # Λ(exp(ω, u), (π, p)) = (Rπ + r × Rp, Rp), R = exp(ω̂), r = J u   (paper Sec. 2.4, example 4)
     Rp = rotate(sinc, b, w, p)
     return add3(rotate(sinc, b, w, pi), cross3(se3_translation(w, u, b, c), Rp)), Rp
-
-
-@_helper
-def se3_dual_act_row(w, u, pi, p):
-    sinc, b = rotation_coefficients(w)
-    return se3_dual_act(sinc, b, _coef(_C, dot3(w, w)), w, u, pi, p)
 
 
 @_helper

@@ -3,9 +3,11 @@
 A chunk of P paths is cut into lanes of :data:`LANES` paths. Inside a lane every quantity is
 held component-major, ``(components, LANES)`` with the path index innermost and contiguous, and
 every loop of every stage ends in a loop over the lane with a branch-free body, which LLVM
-compiles to packed AVX2 arithmetic. The arithmetic of each path is that of the row kernel
-(:mod:`srkmk._fused`, which runs user row maps), operation for operation in IEEE arithmetic, so
-a path's result does not depend on its lane or on its place in it.
+compiles to packed AVX2 arithmetic. Each path's arithmetic is the same, operation for operation in
+IEEE arithmetic, whatever its lane and its place in it, so results do not depend on the chunking.
+The same kernel runs the built-in actions with affine maps (:data:`ENTRY_POINTS`, cached on
+disk) and with user row maps (:func:`row_maps`, compiled once per process); the matrix actions
+are in :mod:`srkmk._lanes_matrix`.
 
 No branch depends on a path inside a lane loop:
 
@@ -23,10 +25,10 @@ sees constant distances between rows); a state's components are in C order, y[i 
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
-from ._fused import OUTSIDE, SINGULAR
 from ._jit import helper, inline, inlined, jit
 from ._kernels import (_B, _C, _C1, _SINC, FAST_X, KIND_DEXP, KIND_DEXPINV, ZERO3, _psi, _psi_d1, add3, bracket,
                        comb3, cross3, dot3, fast_coef, rotate, scale3, se3_dual_act, se3_dual_generator_row,
@@ -40,6 +42,10 @@ _se3_generator = inlined(se3_dual_generator_row)
 
 #: Paths per lane: four AVX2 vectors of doubles per component.
 LANES = 64
+
+#: Flags returned per path: a truncated dexp⁻¹ series was evaluated at |ω| ≥ π (OUTSIDE), a
+#: closed-form dexp⁻¹ at |ω| = 2πk (SINGULAR).
+OUTSIDE, SINGULAR = 1, 2
 
 assert FAST_X < 1.0  # singular() needs θ² > 1, so only lanes on the exact path can be singular
 
@@ -376,7 +382,7 @@ def _tr_dexp(omega, v, out, fl, lw):
 
 @helper
 def _affine_linear(k, y, params, out):
-    # (L_k y)_i over the nonzeros of row i, left to right from 0 (as _fused._affine_row)
+    # (L_k y)_i over the nonzeros of row i, left to right from 0 (as srkmk.AffineMaps._linear)
     indptr, cols, values = params[0], params[1], params[2]
     for i in range(out.shape[0] // LANES):
         row = k * params[3].shape[1] + i
@@ -402,7 +408,26 @@ def _affine_jvp(k, y, dy, params, out):
     _affine_linear(k, dy, params, out)
 
 
-# --- the coefficients of the two forms (as in srkmk._fused, on lanes) ---------------------------------
+@lru_cache(maxsize=None)
+def row_maps(evaluate, jvp) -> tuple:
+    """User row maps (:class:`srkmk.RowMaps`) as lane maps: each path of the lane is passed to the
+    row function as a strided view of the lane (path l of a lane of n components is the view
+    ``a[l::LANES]``), so the function reads and writes the lane in place, with the arithmetic it
+    does on a row. One pair per pair of row functions: the kernel is compiled once for it."""
+    @inline
+    def maps(k, y, params, out):
+        for l in range(LANES):
+            evaluate(k, y[l::LANES], params, out[l::LANES])
+
+    @inline
+    def maps_jvp(k, y, dy, params, out):
+        for l in range(LANES):
+            jvp(k, y[l::LANES], dy[l::LANES], params, out[l::LANES])
+
+    return maps, maps_jvp
+
+
+# --- the coefficients of the two forms (srkmk.sde.LieAlgebraSDE and Eq. (1), on lanes) -------------
 #
 # ws = (yy, dy, f, g, v, jv, acc, corr, t1, t2, tk); fl the lane's flag words; lw the lane scratch.
 
@@ -543,8 +568,15 @@ def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d,
              ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages, dim, D):
     """Advance the states Y (P, D) over the S steps of the increments, in place, LANES paths at a time.
 
-    The arguments are those of :func:`srkmk._fused._advance`, with the workspace of :func:`workspace`
-    (every vector there a lane, (n, LANES), and the lane scratch last in ``stages``).
+    The action (``act``, ``gen``, ``gen_jvp``), the algebra (``dexpinv``, ``dexpinv_d``, ``dexp``)
+    and the maps (``maps``, ``maps_jvp``, reading ``params``) are lane functions, which numba
+    specialises for each combination. tableau = (A0, A1, B0, B1, α, β1, β2, β3, β4); plan (4, s)
+    int: needs_a, needs_b, h0_is_x, h1_is_x. dW (P, S, m); I10 (P, S, m) or empty; area
+    (P, S, m, m) or empty (A = 0); ``general``: the general-noise form (double integrals) instead
+    of the scalar form. ``dim`` and ``D`` are the lengths of an algebra (or ambient) vector and of
+    a state, constants where the entry point knows them. traj (S, P, D) or empty; bad (P,) gets
+    the first non-finite step or −1; status (P,) the flags. ``vectors`` and ``stages`` are the
+    workspace of :func:`workspace`, every vector there a lane and the lane scratch last in ``stages``.
     """
     A0, A1, B0, B1, alpha, beta1, beta2, beta3, beta4 = tableau
     X, H, new, aX, y = vectors[0], vectors[1], vectors[2], vectors[3], vectors[4]
@@ -668,19 +700,23 @@ def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d,
             bad[p0 + l] = first[l]
 
 
-def workspace(srkmk: bool, d: int, D: int, m: int, s: int) -> tuple:
+def workspace(srkmk: bool, d: int, D: int, m: int, s: int, matrix_size: int = 1) -> tuple:
     """The scratch arrays of :func:`_advance`, (vectors, stages); the kernels do not allocate.
 
     Lanes of n components are flat, (n LANES,) with entry (i, l) at i LANES + l, so that LLVM sees
     constant distances between rows. vectors: X, H, new, aX (dim); y, yy, dy (D); f, g, v, jv, acc,
     corr (d); t1, t2, tk (D). stages: b(X) (m, dim), a(H0_i) (s, dim), b^k(H_i) (s, m, dim), and
-    per path I (m, m) and the weights (s, m), and the lane scratch: flags, first non-finite step, source path (int); ΔW (m);
-    I_(1,0)/h, a stage scale, θ² and six coefficients (1); two se(3) elements T, S of the series (6).
+    per path I (m, m) and the weights (s, m), and the lane scratch: flags, first non-finite step,
+    source path (int); ΔW (m); I_(1,0)/h, a stage scale, θ² and six coefficients (1); two algebra
+    elements T, S of the series (max(6, d)); ten matrices of size ``matrix_size`` and the squarings
+    of the matrix exponential (:mod:`srkmk._lanes_matrix`; ``matrix_size`` is 1 for the others).
     """
     dim = d if srkmk else D
     vectors = tuple(np.zeros(n * LANES) for n in (dim,) * 4 + (D,) * 3 + (d,) * 6 + (D,) * 3)
+    series = max(6, d) * LANES
     lanes = (tuple(np.zeros(LANES, dtype=np.int64) for _ in range(3)) + (np.zeros(m * LANES),)
-             + tuple(np.zeros(LANES) for _ in range(9)) + (np.zeros(6 * LANES), np.zeros(6 * LANES)))
+             + tuple(np.zeros(LANES) for _ in range(9)) + (np.zeros(series), np.zeros(series))
+             + tuple(np.zeros(matrix_size * matrix_size * LANES) for _ in range(10)) + (np.zeros(LANES),))
     stages = (np.zeros((m, dim * LANES)), np.zeros((s, dim * LANES)), np.zeros((s, m, dim * LANES)),
               np.zeros((m, m, LANES)), np.zeros((s, m, LANES)), lanes)
     return vectors, stages
@@ -780,3 +816,37 @@ ENTRY_POINTS = {
     ("translation", "closed"): advance_translation_series,  # dexp⁻¹ = id either way
     ("translation", "ambient"): advance_translation_ambient,
 }
+
+
+#: The operations (act, gen, gen_jvp, dexp⁻¹, its derivative, dexp) of each built-in action of this
+#: module and variant, for the kernels of user row maps.
+OPERATIONS = {
+    ("so3_left", "series"): (_so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_series, _so3_dexpinv_d_series, _so3_dexp),
+    ("so3_left", "closed"): (_so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_closed, _so3_dexpinv_d_closed, _so3_dexp),
+    ("se3_dual", "series"): (_se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_series, _se3_dexpinv_d_series, _se3_dexp),
+    ("se3_dual", "closed"): (_se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_closed, _se3_dexpinv_d_closed, _se3_dexp),
+    ("translation", "series"): (_tr_act, _tr_gen, _tr_gen_jvp, _tr_dexpinv, _tr_dexpinv_d, _tr_dexp),
+}
+OPERATIONS["translation", "closed"] = OPERATIONS["translation", "series"]
+
+
+@jit(cache=False, refcount=False)
+def advance_rows_series(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs,
+                        tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages):
+    """The SRKMK lane kernel for user row maps (compiled once per process and combination)."""
+    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish, act, gen, gen_jvp, dexpinv, dexpinv_d, dexp,
+             maps, maps_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad,
+             status, vectors, stages, vectors[0].shape[0] // LANES, Y.shape[1])
+
+
+@jit(cache=False, refcount=False)
+def advance_rows_ambient(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs,
+                         tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages):
+    """The ambient lane kernel for user row maps."""
+    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish, act, gen, gen_jvp, dexpinv,
+             dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general,
+             traj, bad, status, vectors, stages, Y.shape[1], Y.shape[1])
+
+
+#: The lane kernels for user row maps, per variant (the closed form differs only in its operations).
+ROW_KERNELS = {"series": advance_rows_series, "closed": advance_rows_series, "ambient": advance_rows_ambient}

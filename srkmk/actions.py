@@ -10,7 +10,7 @@ An :class:`Action` of a group G with algebra g on a manifold M holds
 batched with paths first: Ω, v are ``(paths, d)`` and y, dy are ``(paths, *state_shape)``.
 Users can build their own :class:`Action` from the same fields.
 
-The built-in actions on so(3), se(3) and Rⁿ also name a compiled implementation
+The built-in actions (on so(3), se(3), Rⁿ, and so(n) and gl(n) for any n) also name a compiled implementation
 (``kernel``), which the integrator uses for whole blocks of steps when the SDE's maps are
 given in a compiled form (:mod:`srkmk.maps`).
 """
@@ -22,13 +22,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validation as check
-from .lie import LieAlgebra, abelian, cross, se3, so, so3
+from .lie import LieAlgebra, abelian, cross, gl, se3, so, so3
 
 #: The compiled action implementations: the algebra and the state shapes each one takes.
 KERNELS = {
     "translation": "R^n acting on (n,) by translation",
     "so3_left": "so(3) acting on (3,) or (3, k) by rotation",
     "se3_dual": "se(3) acting on (6,) = se(3)*",
+    "so_left": "so(n) acting on (n, k) by left multiplication",
+    "gl_left": "gl(n) acting on (n, k) by left multiplication",
+    "isospectral": "so(n) acting on Sym(n), (n, n), by conjugation",
 }
 
 
@@ -37,6 +40,14 @@ def _kernel_fits(kernel: str, algebra: LieAlgebra, shape: tuple[int, ...]) -> bo
         return algebra.name.startswith("R^") and shape == (algebra.dim,)
     if kernel == "so3_left":
         return algebra is so3 and shape[0] == 3 and len(shape) <= 2
+    n = algebra.matrix_size
+    so_n = n >= 2 and algebra is so(n)
+    if kernel == "so_left":
+        return so_n and len(shape) == 2 and shape[0] == n
+    if kernel == "gl_left":
+        return algebra is gl(n) and len(shape) == 2 and shape[0] == n
+    if kernel == "isospectral":
+        return so_n and shape == (n, n)
     return kernel == "se3_dual" and algebra is se3 and shape == (6,)
 
 
@@ -127,8 +138,18 @@ def left_multiplication(algebra: LieAlgebra, columns: int | None = None) -> Acti
         act=lambda omega, y: algebra.exp(omega) @ y,
         generator=lambda v, y: algebra.hat(v) @ y,
         generator_jvp=lambda v, y, dy: algebra.hat(v) @ dy,
-        kernel="so3_left" if algebra is so3 else None,
+        kernel=_left_kernel(algebra),
     )
+
+
+def _left_kernel(algebra: LieAlgebra) -> str | None:
+    # the compiled left multiplication of so(3) (its own basis), so(n) and gl(n), if any
+    n = algebra.matrix_size
+    if algebra is so3:
+        return "so3_left"
+    if n >= 2 and algebra is so(n):
+        return "so_left"
+    return "gl_left" if algebra is gl(n) else None
 
 
 def rotation() -> Action:
@@ -169,6 +190,7 @@ def isospectral(n: int) -> Action:
         act=act,
         generator=commutator,
         generator_jvp=lambda v, y, dy: commutator(v, dy),
+        kernel="isospectral",
     )
 
 

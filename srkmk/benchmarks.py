@@ -16,6 +16,9 @@ repeats, measured in one process so that ratios are meaningful on a noisy machin
 * **Linearity**: the cost per path-step at 100, 1000 and 10000 paths, and the fixed cost per step.
 * **Several noises**: gSRK1 on S² (m = 3) with Mrongowius–Rößler areas, and the share of the
   area generation.
+* **Matrix actions**: chapter 4's isospectral flow on Sym(4) and linear maps on SO(4), compiled
+  (affine maps) against the same model as numpy callables, which runs the numpy step (at 2^6
+  steps: rates per path-step).
 * ``--figure1``: the paper-fidelity Figure 1 study (1000 paths, Δ = 2^-7 … 2^-14, reference
   gSRK1.5 with the closed-form dexp⁻¹ at 2^-16), wall time and peak memory.
 * ``--first-solve``: a first solve in a fresh process with an empty compile cache.
@@ -36,12 +39,15 @@ import tracemalloc
 import numpy as np
 
 from . import _flops, baselines
+from .actions import isospectral, left_multiplication
 from .brownian import BrownianPaths
 from .convergence import strong_convergence
 from .ensemble import expectation
 from .integrate import plan_task, simulate
 from .levy import i10
+from .lie import so
 from .models.auv import AUVParameters, auv_initial_value, auv_sde
+from .sde import ManifoldSDE
 from .solver import Solver
 from .workprecision import auv_problem, strong_work_precision, work_precision_methods
 from .models.sphere import sphere_sde
@@ -324,6 +330,32 @@ def ensemble(n_paths: int = 10**6, level: int = 6) -> None:
           f"{1e8 * 2**level * cost / 600:.0f} such cores")
 
 
+def _matrix_models() -> dict:
+    """(compiled, numpy callables, y0) of the isospectral flow on Sym(4) and of SO(4)."""
+    son, C, D = so(4), np.diag([1.0, 0.5, -0.5, -1.0]), np.diag([0.0, 1.0, 0.0, -1.0])
+    maps = (lambda Y: 0.5 * son.vee(C @ Y - Y @ C), lambda Y: 0.6 * son.vee(Y @ D - D @ Y))
+    basis = np.eye(16).reshape(16, 4, 4)
+    L = np.stack([f(basis).T for f in maps])
+    Y0 = np.array([[1.0, 0.6, 0.3, 0.2], [0.6, 1.0, 0.4, 0.1], [0.3, 0.4, 1.0, 0.5], [0.2, 0.1, 0.5, 1.0]])
+    sym = (ManifoldSDE.affine(isospectral(4), L),
+           ManifoldSDE(isospectral(4), maps[0], (maps[1],), (lambda Y, dY: maps[1](dY),)), Y0)
+    L = 0.3 * np.random.default_rng(0).standard_normal((2, 6, 16))  # f_k(Q) = L_k vec(Q)
+    linear = [lambda Q, Lk=Lk: Q.reshape(len(Q), 16) @ Lk.T for Lk in L]
+    rotation = (ManifoldSDE.affine(left_multiplication(son), L),
+                ManifoldSDE(left_multiplication(son), linear[0], (linear[1],), (lambda Q, dQ: linear[1](dQ),)),
+                np.eye(4))
+    return {"Sym(4), isospectral": sym, "SO(4), left multiplication": rotation}
+
+
+def matrix_actions(n_paths: int, level: int, repeats: int) -> None:
+    for name, (compiled, numpy_maps, y0) in _matrix_models().items():
+        for label, solver in SRKMK.items():
+            fast = srkmk_rate(compiled, y0, solver, n_paths, level, repeats=repeats)
+            slow = srkmk_rate(numpy_maps, y0, solver, n_paths, min(level, 6), repeats=1)
+            print(f"  {name}, {label}: compiled {fast / 1e6:.3f}, numpy callables {slow / 1e6:.4f}: "
+                  f"{fast / slow:.0f}x")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--paths", type=int, default=1000, help="paths per run (default 1000)")
@@ -344,6 +376,8 @@ def main(argv=None) -> None:
     linearity(args.level, repeats)
     print("Several noises:")
     several_noises(args.paths, args.level, repeats)
+    print("Matrix actions, one worker:")
+    matrix_actions(args.paths, args.level, repeats)
     if args.figure1:
         figure1()
     if args.first_solve:

@@ -2,7 +2,7 @@
 
 A :class:`srkmk.ManifoldSDE` always carries the maps as numpy callables, batched over paths.
 When it also carries them in one of the two forms below, and its action is one of the
-built-in actions on so(3), se(3) or Rⁿ, the integrator runs whole blocks of steps in one
+built-in actions (:data:`srkmk.actions.KERNELS`), the integrator runs whole blocks of steps in one
 compiled kernel instead (see :mod:`srkmk.integrate`):
 
 * :class:`AffineMaps`, f_k(y) = L_k y + c_k: linear, constant and affine maps, which cover

@@ -1,11 +1,11 @@
 """Solvers: which scheme, form and truncation integrate an SDE (:class:`Solver`), and
 one solver's step for one SDE, planned once per solve (:class:`Stepper`).
 
-A :class:`Stepper` runs a compiled block kernel when the SDE's maps and action have compiled
-forms (:mod:`srkmk.maps`): across paths in SIMD lanes for affine maps (:mod:`srkmk._lanes`),
-path by path for user row maps (:mod:`srkmk._fused`). Otherwise it runs the vectorised numpy
-step of :mod:`srkmk.sri`, looping in Python over time steps only. Both give the same numbers to
-rounding (``tests/test_fused.py``).
+A :class:`Stepper` runs a compiled block kernel across paths in SIMD lanes (:mod:`srkmk._lanes`,
+:mod:`srkmk._lanes_matrix`) when the SDE's maps have a compiled form (:mod:`srkmk.maps`: affine
+maps, or user row maps called path by path inside the lanes) and its action is built in.
+Otherwise it runs the vectorised numpy step of :mod:`srkmk.sri`, looping in Python over time
+steps only. Both give the same numbers to rounding (``tests/test_fused.py``).
 
 Shapes: states ``(paths, *state_shape)``, algebra elements ``(paths, d)``, increments
 ``(paths, m)`` per step or ``(paths, steps, m)`` per block.
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _fused, _jit, _lanes, levy
+from . import _jit, _lanes, _lanes_matrix, levy
 from . import _validation as check
 from .brownian import Increments
 from .lie import _dexpinv_coefficients, _raise_singular, _warn_outside_radius
@@ -134,6 +134,17 @@ class Solver:
 
 _EMPTY3, _EMPTY4 = np.empty((0, 0, 0)), np.empty((0, 0, 0, 0))
 
+#: The lane kernels of every built-in action with affine maps: (action, variant) -> kernel.
+_LANE_KERNELS = {**_lanes.ENTRY_POINTS, **_lanes_matrix.ENTRY_POINTS}
+
+
+def _row_operations(kernel: str, variant: str) -> tuple:
+    """The lane operations of a built-in action for the kernels of user row maps (the ambient form
+    reads the generators only, which the series variant holds)."""
+    if kernel in _lanes_matrix.OPERATIONS:
+        return _lanes_matrix.OPERATIONS[kernel]
+    return _lanes.OPERATIONS[kernel, "series" if variant == "ambient" else variant]
+
 
 class Stepper:
     """One solver's step for one SDE, planned once per solve (internal).
@@ -170,27 +181,28 @@ class Stepper:
         q = self.q
         variant = "ambient" if solver.form == "ambient" else ("closed" if q is None else "series")
         if isinstance(maps, AffineMaps):  # across paths in SIMD lanes
-            entry, workspace = _lanes.ENTRY_POINTS[kernel, variant], _lanes.workspace
-        else:  # user row maps: path by path
-            ops = _fused.ACTION_OPS[kernel, variant] + (maps.evaluate, maps.jvp)
-            kernel_for_rows = _fused.ROW_KERNELS[variant]
+            entry = _LANE_KERNELS[kernel, variant]
+        else:  # user row maps, called path by path inside the lanes
+            ops = _row_operations(kernel, variant) + _lanes.row_maps(maps.evaluate, maps.jvp)
+            kernel_for_rows = _lanes.ROW_KERNELS[variant]
 
             def entry(params, *args):
                 kernel_for_rows(*ops, params, *args)
-            workspace = _fused.workspace
         tableau, plan = self.plan.kernel_data()
         # B_k/k!, k = 0..q, for the series (the closed form reads none)
         coefficients = np.array(_dexpinv_coefficients(q or 0))
-        constants = (maps.params, solver.ito_correction, coefficients, tableau, plan)
-        return entry, constants, workspace
+        return entry, (maps.params, solver.ito_correction, coefficients, tableau, plan)
 
     def workspace(self, n_paths: int):
         """Scratch arrays for :meth:`_advance` on ``n_paths`` paths (None on the numpy path)."""
         if self.fused is None:
             return None
-        vectors, stages = self.fused[2](self.solver.form == "srkmk", self.sde.action.algebra.dim,
-                                        int(np.prod(self.sde.state_shape)), self.sde.n_noise,
-                                        self.plan.tableau.stages)
+        action = self.sde.action
+        sizes = (self.solver.form == "srkmk", action.algebra.dim, int(np.prod(self.sde.state_shape)),
+                 self.sde.n_noise, self.plan.tableau.stages)
+        if action.kernel in _lanes_matrix.OPERATIONS:
+            sizes += (action.algebra.matrix_size,)
+        vectors, stages = _lanes.workspace(*sizes)
         return vectors, stages, np.empty(n_paths, dtype=np.int64), np.empty(n_paths, dtype=np.int64)
 
     def advance(self, y: np.ndarray, inc: Increments, trajectory: np.ndarray | None = None,
@@ -288,7 +300,7 @@ class Stepper:
         return unflat(x)
 
     def _advance_fused(self, y, inc, trajectory, where, work):
-        entry, constants, _ = self.fused
+        entry, constants = self.fused
         vectors, stages, bad, status = work
         P, S = y.shape[0], inc.steps
         Y = y.reshape(P, -1)
@@ -308,9 +320,9 @@ class Stepper:
             first = bad[bad >= 0].min()
             self._raise_nonfinite(np.flatnonzero(bad == first), int(first), inc.h, where)
         flags = np.bitwise_or.reduce(status)
-        if flags & _fused.SINGULAR:
+        if flags & _lanes.SINGULAR:
             _raise_singular(self.sde.action.algebra.name)
-        if flags & _fused.OUTSIDE:
+        if flags & _lanes.OUTSIDE:
             _warn_outside_radius(self.sde.action.algebra, True)
         if trajectory is not None and not direct:
             trajectory[...] = traj.reshape(trajectory.shape)

@@ -3,7 +3,7 @@
 :func:`sri_step` is one step of an SRI scheme for dX = a(X) dt + Σ_k b^k(X) dW_k, with the
 tableau read as data (:mod:`srkmk.tableaux`); :class:`TableauPlan` is what the step derives
 from a tableau once per solve. SRKMK (Algorithm 3.1) runs this step in the Lie algebra
-(:mod:`srkmk.solver`); the compiled kernels of :mod:`srkmk._fused` do the same arithmetic.
+(:mod:`srkmk.solver`); the compiled lane kernels of :mod:`srkmk._lanes` do the same arithmetic.
 
 Shapes: ``x`` (paths, D), drift (paths, D), diffusion (paths, D, m), ``dW`` (paths, m).
 """

@@ -1,8 +1,8 @@
-"""The fused, compiled step (srkmk._fused) against the vectorised numpy step, and the
+"""The compiled lane step (srkmk._lanes, srkmk._lanes_matrix) against the vectorised numpy step, and the
 behaviour that must not depend on which of the two runs.
 
 Both paths evaluate the same formulas in a different order of floating-point operations
-(and the kernels contract multiply-adds), so they agree to rounding: per step a few ulp,
+(the kernels in IEEE arithmetic, numpy with BLAS), so they agree to rounding: per step a few ulp,
 propagated over 32 steps by flows with O(1) Lipschitz constants. We require 1e-13 relative.
 """
 from __future__ import annotations
@@ -15,12 +15,14 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy.linalg import expm_frechet
 
 import srkmk as sk
 from srkmk import _jit
-from srkmk._fused import OUTSIDE
-from srkmk._lanes import LANES
+from srkmk import _lanes_matrix as lm
+from srkmk._lanes import LANES, OUTSIDE, workspace
 from srkmk.integrate import plan_task
+from srkmk.lie import _dexpinv_coefficients
 from srkmk.solver import _EMPTY3, _EMPTY4, Stepper
 
 pytestmark = pytest.mark.skipif(not _jit.AVAILABLE, reason="numba is not available")
@@ -57,6 +59,22 @@ def _rn_affine(m, seed=1):
     return sk.ManifoldSDE.affine(sk.translation(4), L, 0.5 * rng.standard_normal((m + 1, 4))), np.ones(4)
 
 
+def _matrix_affine(action, m, scale, seed):
+    rng = np.random.default_rng(seed)
+    d, D = action.algebra.dim, int(np.prod(action.state_shape))
+    L = scale * rng.standard_normal((m + 1, d, D))
+    return sk.ManifoldSDE.affine(action, L, scale * rng.standard_normal((m + 1, d)))
+
+
+def _sym4():
+    # chapter 4's isospectral flow: f_0 = κ vee(CY − YC), f_1 = σ vee(YD − DY), linear in Y
+    son, C, D = sk.so(4), np.diag([1.0, 0.5, -0.5, -1.0]), np.diag([0.0, 1.0, 0.0, -1.0])
+    basis = np.eye(16).reshape(16, 4, 4)  # L_k has the columns f_k(E_j)
+    L = np.stack([0.5 * son.vee(C @ basis - basis @ C).T, 0.6 * son.vee(basis @ D - D @ basis).T])
+    Y0 = np.array([[1.0, 0.6, 0.3, 0.2], [0.6, 1.0, 0.4, 0.1], [0.3, 0.4, 1.0, 0.5], [0.2, 0.1, 0.5, 1.0]])
+    return sk.ManifoldSDE.affine(sk.isospectral(4), L), Y0
+
+
 MANIFOLDS = {
     "AUV on se(3)*": lambda: (sk.auv_sde(), sk.auv_initial_value()),
     "AUV m=2": lambda: (sk.auv_sde(sk.auv_parameters(2)), sk.auv_initial_value()),
@@ -65,12 +83,19 @@ MANIFOLDS = {
     "SO(3) m=3": lambda: _so3_affine(3),
     "R^4 m=1": lambda: _rn_affine(1),
     "R^4 m=2": lambda: _rn_affine(2),
+    "Sym(4) m=1": _sym4,
+    "Sym(3) m=2": lambda: (_matrix_affine(sk.isospectral(3), 2, 0.3, 5), np.diag([1.0, 0.2, -0.5]) + 0.1),
+    "SO(4) m=2": lambda: (_matrix_affine(sk.left_multiplication(sk.so(4)), 2, 0.2, 6),
+                          sk.so(4).exp(np.array([0.3, -0.2, 0.5, 0.1, 0.0, -0.4]))),
+    "GL(3) on 3x2 m=1": lambda: (_matrix_affine(sk.left_multiplication(sk.gl(3), columns=2), 1, 0.3, 7),
+                                 np.array([[1.0, 0.2], [-0.3, 0.8], [0.5, 0.1]])),
 }
 
 
-def _solvers(m):
+def _solvers(m, closed=True):
     schemes = ("EM", "SRI2", "SRIW1") if m == 1 else ("EM", "SRI2")
-    out = [sk.Solver(s, q=q) for s in schemes for q in ("default", None, 0, 1, 2, 4)]
+    truncations = ("default", None, 0, 1, 2, 4) if closed else ("default", 0, 1, 2, 4)
+    out = [sk.Solver(s, q=q) for s in schemes for q in truncations]
     out += [sk.Solver(s, form="ambient") for s in schemes]
     out += [sk.Solver(s, ito_correction=False) for s in schemes]
     return out
@@ -80,7 +105,7 @@ def _solvers(m):
 def test_fused_equals_generic(name):
     sde, y0 = MANIFOLDS[name]()
     worst = {}
-    for solver in _solvers(sde.n_noise):
+    for solver in _solvers(sde.n_noise, sde.action.algebra.dexpinv_closed is not None):
         fused, generic = fused_and_generic(sde, y0, solver)
         key = f"{solver.label} {solver.form} q={solver.q} ito={solver.ito_correction}"
         worst[key] = relerr(fused, generic)
@@ -182,21 +207,23 @@ def test_no_jit_fallback_runs_and_agrees(tmp_path):
 
 # --- the lane kernels (srkmk._lanes): partial lanes, chunkings, per-path flags -------------------------
 
-@pytest.mark.parametrize("name", ["AUV on se(3)*", "S^2 m=3", "SO(3) m=1", "R^4 m=2"])
+@pytest.mark.parametrize("name", ["AUV on se(3)*", "S^2 m=3", "SO(3) m=1", "R^4 m=2", "Sym(4) m=1", "SO(4) m=2"])
 @pytest.mark.parametrize("n_paths", [1, 7, 1001])
 def test_lanes_equal_generic_for_path_counts_off_the_lane_width(name, n_paths):
     assert n_paths % LANES  # a partial last lane (1 and 7: the only lane)
     sde, y0 = MANIFOLDS[name]()
     worst = {}
-    for solver in _solvers(sde.n_noise):
+    for solver in _solvers(sde.n_noise, sde.action.algebra.dexpinv_closed is not None):
         fused, generic = fused_and_generic(sde, y0, solver, n_steps=8, n_paths=n_paths)
         worst[f"{solver.label} {solver.form} q={solver.q} ito={solver.ito_correction}"] = relerr(fused, generic)
     assert max(worst.values()) <= 1e-13, {k: f"{v:.1e}" for k, v in worst.items() if v > 1e-13}
 
 
-@pytest.mark.parametrize("solver", [sk.Solver("SRIW1"), sk.Solver("SRIW1", q=None), sk.Solver("SRIW1", form="ambient")])
-def test_lanes_are_bit_identical_across_chunkings_and_workers(solver):
-    sde, y0 = sk.auv_sde(), sk.auv_initial_value()
+@pytest.mark.parametrize("name, solver", [("AUV on se(3)*", sk.Solver("SRIW1")), ("AUV on se(3)*", sk.Solver("SRIW1", q=None)),
+                                          ("AUV on se(3)*", sk.Solver("SRIW1", form="ambient")),
+                                          ("Sym(4) m=1", sk.Solver("SRIW1"))])
+def test_lanes_are_bit_identical_across_chunkings_and_workers(name, solver):
+    sde, y0 = MANIFOLDS[name]()
     path = sk.BrownianPaths(1000, 1, 0.5, 64, seed=11)
     runs = [(solver, 64)]
     reference = sk.simulate(sde, y0, runs, path, chunk_paths=1000, workers=1)[0]
@@ -208,10 +235,8 @@ def test_lanes_are_bit_identical_across_chunkings_and_workers(solver):
 def _kernel_call(sde, solver, Y, dW, I10):
     """One call of the compiled kernel of ``solver`` on given states and increments: (Y, bad, status)."""
     stepper = Stepper(solver, sde)
-    entry, constants, workspace = stepper.fused
-    P = Y.shape[0]
-    bad, status = np.empty(P, dtype=np.int64), np.empty(P, dtype=np.int64)
-    vectors, stages = workspace(True, sde.action.algebra.dim, Y.shape[1], sde.n_noise, stepper.plan.tableau.stages)
+    entry, constants = stepper.fused
+    vectors, stages, bad, status = stepper.workspace(Y.shape[0])
     entry(*constants, 2.0**-6, Y, dW, I10, _EMPTY4, False, _EMPTY3, bad, status, vectors, stages)
     return Y, bad, status
 
@@ -272,3 +297,112 @@ def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
         results.append(np.load(out))
     here = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
     assert np.array_equal(results[0], results[1]) and np.array_equal(results[0], here)
+
+
+# --- the matrix actions (srkmk._lanes_matrix): exponential, dexp, invariants, flags ---------------
+
+def _lane_scratch(n):
+    # the lane scratch lw of the kernels' workspace for n × n matrices
+    return workspace(True, n * n, n * n, 1, 1, n)[1][5][6:]
+
+
+def _to_lanes(matrices):
+    # (LANES, n, n) -> the flat lane layout, entry (i, j, l) at (i n + j) LANES + l
+    return np.ascontiguousarray(np.moveaxis(matrices.reshape(LANES, -1), 0, -1)).ravel()
+
+
+def _from_lanes(flat, n):
+    return np.moveaxis(flat.reshape(n * n, LANES), -1, 0).reshape(LANES, n, n)
+
+
+@pytest.mark.parametrize("n", [2, 4, 6])
+def test_lane_exponential_and_its_derivative_match_scipy_at_every_scale(n):
+    rng = np.random.default_rng(n)
+    # norms from 1e-3 to 30: no squaring up to 8 of them
+    X = rng.standard_normal((LANES, n, n)) * np.logspace(-3, 1.5, LANES)[:, None, None] / n
+    H = rng.standard_normal((LANES, n, n))
+    lw = _lane_scratch(n)
+    E, L = np.zeros(n * n * LANES), np.zeros(n * n * LANES)
+    lm._expm_frechet(_to_lanes(X), _to_lanes(H), E, L, n, lw, lw[19])
+    assert lw[19].max() >= 7 and lw[19].min() == 0  # paths squared and paths not
+    for p in range(LANES):
+        want_E, want_L = expm_frechet(X[p], H[p])
+        assert np.abs(_from_lanes(E, n)[p] - want_E).max() <= 1e-13 * np.abs(want_E).max()
+        assert np.abs(_from_lanes(L, n)[p] - want_L).max() <= 1e-13 * np.abs(want_L).max()
+    exp_alone = np.zeros_like(E)
+    lm._expm(_to_lanes(X), exp_alone, n, lw, lw[19])
+    assert np.array_equal(exp_alone, E)  # one algorithm (scipy's batched expm is the less accurate
+    # one here: 1.6e-13 against 3.4e-15 on the path of norm 26, against 40 digits of mpmath)
+
+
+@pytest.mark.parametrize("algebra", [sk.so(4), sk.gl(3)], ids=lambda a: a.name)
+def test_lane_dexp_and_series_match_the_library(algebra):
+    rng = np.random.default_rng(1)
+    n, d, skew = algebra.matrix_size, algebra.dim, algebra is sk.so(4)
+    v, dv, h = (0.4 * rng.standard_normal((LANES, d)) for _ in range(3))
+    lanes = [np.ascontiguousarray(a.T).ravel() for a in (v, dv, h)]
+    lw, out, fl = _lane_scratch(n), np.zeros(d * LANES), np.zeros(LANES, dtype=np.int64)
+    lm._dexp(skew, lanes[0], lanes[2], out, lw, lw[19])
+    assert relerr(out.reshape(d, LANES).T, sk.dexp(algebra, v, h)) <= 1e-13
+    coeffs = np.array(_dexpinv_coefficients(6))
+    lm._series(skew, coeffs, lanes[0], lanes[2], out, fl, lw)
+    assert relerr(out.reshape(d, LANES).T, sk.dexpinv(algebra, v, h, q=6)) <= 1e-13
+    lm._series_derivative(skew, coeffs, lanes[0], lanes[1], lanes[2], out, fl, lw)
+    assert relerr(out.reshape(d, LANES).T, sk.dexpinv_derivative(algebra, v, dv, h, q=6)) <= 1e-13
+    assert not fl.any()
+
+
+def test_matrix_lanes_flag_only_the_paths_outside_the_radius():
+    n, son = 4, sk.so(4)
+    rng = np.random.default_rng(2)
+    v = 0.5 * rng.standard_normal((LANES, 6))
+    v[5] *= 20.0  # ‖·‖₂ ≫ π
+    v[9] = [np.pi, 0, 0, 0, 0, 0]  # on the radius: flagged (the series needs ‖·‖₂ < π)
+    v[11] = [0.9 * np.pi, 0, 0, 0, 0, 0.9 * np.pi]  # ‖·‖_F > π but ‖·‖₂ = 0.9 π
+    lw, fl = _lane_scratch(n), np.zeros(LANES, dtype=np.int64)
+    lm._outside(True, n, np.ascontiguousarray(v.T).ravel(), fl, lw)
+    assert np.flatnonzero(fl & OUTSIDE).tolist() == np.flatnonzero(son.norm(v) >= np.pi).tolist() == [5, 9]
+
+
+def test_matrix_kernels_keep_the_invariants_to_rounding():
+    # the eigenvalues on Sym(4), orthogonality and det on SO(4), over 256 steps of every scheme
+    sym, Y0 = MANIFOLDS["Sym(4) m=1"]()
+    so4, Q0 = MANIFOLDS["SO(4) m=2"]()
+    for solver in (sk.Solver("EM"), sk.Solver("SRI2"), sk.Solver("SRIW1"), sk.Solver("SRIW1", q=0)):
+        assert solver.compiled_for(sym)
+        Y = sk.solve(sym, Y0, 1.0, 2.0**-8, solver, n_paths=70, seed=3)
+        assert np.abs(np.linalg.eigvalsh(Y) - np.linalg.eigvalsh(Y0)).max() <= 1e-13
+        assert np.abs(Y - np.swapaxes(Y, 1, 2)).max() <= 1e-13
+        if solver.scheme.name != "SRIW1":
+            Q = sk.solve(so4, Q0, 1.0, 2.0**-8, solver, n_paths=70, seed=3)
+            assert np.abs(np.swapaxes(Q, 1, 2) @ Q - np.eye(4)).max() <= 1e-13
+            assert np.abs(np.linalg.det(Q) - 1.0).max() <= 1e-13
+
+
+def _sym4_rows(k, y, params, out):
+    # chapter 4's maps on one row-major state: f_0 = κ vee(CY − YC), f_1 = σ vee(YD − DY), C, D diagonal
+    p = 0
+    for i in range(4):
+        for j in range(i + 1, 4):
+            if k == 0:
+                out[p] = params[0] * (params[2 + i] - params[2 + j]) * y[4 * i + j]
+            else:
+                out[p] = params[1] * (params[6 + j] - params[6 + i]) * y[4 * i + j]
+            p += 1
+
+
+_sym4_rows_compiled = _jit.compile_rows(_sym4_rows)  # a row function calls compiled functions only
+
+
+def _sym4_rows_jvp(k, y, dy, params, out):
+    _sym4_rows_compiled(k, dy, params, out)  # the maps are linear
+
+
+def test_user_row_maps_run_compiled_on_a_matrix_action():
+    affine, Y0 = _sym4()
+    params = np.array([0.5, 0.6, 1.0, 0.5, -0.5, -1.0, 0.0, 1.0, 0.0, -1.0])
+    rows = sk.ManifoldSDE.from_rows(sk.isospectral(4), _sym4_rows, _sym4_rows_jvp, params, n_noise=1)
+    Y = np.stack([Y0, Y0 + np.diag([0.3, 0.0, -0.2, 0.1])])
+    assert relerr(rows.f0(Y), affine.f0(Y)) <= 1e-15 and relerr(rows.f[0](Y), affine.f[0](Y)) <= 1e-15
+    fused, generic = fused_and_generic(rows, Y0, sk.Solver("SRIW1"))
+    assert relerr(fused, generic) <= 1e-13
