@@ -88,13 +88,13 @@ def _count_in_this_process(scheme: str, form: str, q) -> dict:
         stepper = Stepper(Solver(scheme, form=form, q=q), sde)
     finally:
         _jit.AVAILABLE = False
-    entry, constants, workspace = stepper.fused
+    entry, constants = stepper.fused
     P, S = _lanes.LANES, 2
     (grids,) = BrownianPaths(P, 1, S * 2.0**-10, S, seed=1).blocks(range(P), S, (1,), I10=stepper.uses_I10)
     inc = grids[1]
     Y = _counted(np.tile(auv_initial_value(), (P, 1)))
     I10 = _counted(inc.I10) if stepper.uses_I10 else _EMPTY3
-    vectors, stages = workspace(form == "srkmk", 6, 6, 1, stepper.plan.tableau.stages)
+    vectors, stages = _lanes.workspace(form == "srkmk", 6, 6, 1, stepper.plan.tableau.stages)
     vectors = tuple(_counted(v) for v in vectors)
     stages = tuple(_counted(a) for a in stages[:-1]) + (tuple(_counted(a) for a in stages[-1]),)
     bad, status = np.empty(P, dtype=np.int64), np.empty(P, dtype=np.int64)

@@ -117,7 +117,7 @@ def _keep_squares(P, T, n, j, squarings):
 
 @helper
 def _scaling(X, n, squarings, factor):
-    """Per path, the least s ≥ 0 with ‖X‖₁ 2⁻ˢ ≤ THETA into squarings, 2⁻ˢ into factor; the largest s."""
+    """Per path, the least s ≥ 0 with ‖X‖₁ 2⁻ˢ ≤ THETA into squarings and 2⁻ˢ into factor; returns max s."""
     most = 0
     for l in range(LANES):
         norm = 0.0

@@ -10,9 +10,9 @@ An :class:`Action` of a group G with algebra g on a manifold M holds
 batched with paths first: Ω, v are ``(paths, d)`` and y, dy are ``(paths, *state_shape)``.
 Users can build their own :class:`Action` from the same fields.
 
-The built-in actions (on so(3), se(3), Rⁿ, and so(n) and gl(n) for any n) also name a compiled implementation
-(``kernel``), which the integrator uses for whole blocks of steps when the SDE's maps are
-given in a compiled form (:mod:`srkmk.maps`).
+The built-in actions (on Rⁿ, so(3), se(3), and so(n) and gl(n) for any n) also name a compiled
+implementation (``kernel``), which the integrator uses for whole blocks of steps when the SDE's
+maps are given in a compiled form (:mod:`srkmk.maps`).
 """
 from __future__ import annotations
 

@@ -13,7 +13,8 @@ repeats, measured in one process so that ratios are meaningful on a noisy machin
   GFLOP/s the kernel alone reaches next to the core's scalar and AVX2 peaks (:func:`core_peaks`).
 * **Two workers**: gSRK1.5 on both cores against one: the median and spread of interleaved
   paired runs.
-* **Linearity**: the cost per path-step at 100, 1000 and 10000 paths, and the fixed cost per step.
+* **Linearity**: the cost per path-step at 128, 1024 and 10240 paths (whole lanes), the fixed cost
+  per step (the intercept), and the cost of one path, which a partial lane pads to a whole one.
 * **Several noises**: gSRK1 on S² (m = 3) with Mrongowius–Rößler areas, and the share of the
   area generation.
 * **Matrix actions**: chapter 4's isospectral flow on Sym(4) and linear maps on SO(4), compiled
@@ -39,6 +40,7 @@ import tracemalloc
 import numpy as np
 
 from . import _flops, baselines
+from ._lanes import LANES
 from .actions import isospectral, left_multiplication
 from .brownian import BrownianPaths
 from .convergence import strong_convergence
@@ -237,13 +239,17 @@ def two_workers(n_paths: int, level: int, repeats: int) -> None:
 def linearity(level: int, repeats: int) -> None:
     sde, y0 = auv_sde(), auv_initial_value()
     per = {}
-    for n_paths in (100, 1000, 10000):  # the same steps for all: a path's stream is set up once per run
+    for n_paths in (2 * LANES, 16 * LANES, 160 * LANES):  # whole lanes; the same steps for all
         rate = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, repeats=repeats)
         per[n_paths] = 1e9 / rate
         print(f"  {n_paths:6d} paths: {per[n_paths]:6.0f} ns per path-step")
-    slope = (per[10000] * 10000 - per[100] * 100) / (10000 - 100)
-    print(f"  fixed cost per step ≈ {(per[100] - slope) * 100 / 1e3:.1f} µs; "
-          f"10^4 vs 10^3: {per[10000] / per[1000]:.2f}x, 100 vs 10^3: {per[100] / per[1000]:.2f}x")
+    small, large = 2 * LANES, 160 * LANES
+    slope = (per[large] * large - per[small] * small) / (large - small)
+    print(f"  fixed cost per step ≈ {(per[small] - slope) * small / 1e3:.2f} µs (intercept, whole lanes); "
+          f"{large} vs {16 * LANES}: {per[large] / per[16 * LANES]:.2f}x")
+    # a partial lane is padded to LANES paths: 1 path costs what a lane costs
+    lane = {n: 1e6 / srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n, level, repeats=repeats) * n for n in (1, LANES)}
+    print(f"  one path {lane[1]:.1f} µs per step, one lane of {LANES} paths {lane[LANES]:.1f} µs per step")
 
 
 def several_noises(n_paths: int, level: int, repeats: int) -> None:
