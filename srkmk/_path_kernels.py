@@ -18,61 +18,109 @@ import numpy as np
 
 from ._jit import helper as _helper
 from ._jit import jit as _jit
-from ._random import fill_normals
+from ._random import accept_at_once, next_uint64, normal_after
 
 
 # --- Lévy areas (srkmk.levy) ------------------------------------------------------------------------
+#
+# Lanes of LANES paths (or rows), as in srkmk._lanes: a lane of n numbers is a flat array (n LANES,),
+# entry (i, l) at i LANES + l, so that the loops over a lane vectorise. Each path's arithmetic, and
+# the order in which it draws from its stream, are those of a path alone: the results do not
+# depend on the lanes.
+
+#: Paths per lane (as srkmk._lanes.LANES).
+LANES = 64
+
 
 @_helper
-def _mr_area_step(xi, normals, n, inverse, tail, scale, out):
-    """One step's Mrongowius–Rößler areas: xi (m,) = ΔW/√h, normals (2mn + m + m(m−1)/2,)
-    laid out as ζ (m × n), η (m × n), Ψ (m), G (pairs k < l), ``inverse`` = (1/r)_{r=1..n};
-    writes A into out (m, m)."""
-    m = xi.shape[0]
+def _lane_areas(xi, normals, n, valid, inverse, tail, scale, acc, out):
+    """One step's Mrongowius–Rößler areas for the first ``valid`` paths of a lane: xi (m LANES,)
+    = ΔW/√h, normals (K LANES,), K = 2mn + m + m(m−1)/2, laid out as ζ (m × n), η (m × n), Ψ (m),
+    G (pairs k < l); ``inverse`` = (1/r)_{r=1..n}; writes A into out (valid, m, m)."""
+    m = xi.shape[0] // LANES
     root2 = math.sqrt(2.0)
     g = 2 * m * n + m  # index of G_01
     for k in range(m):
-        out[k, k] = 0.0
+        for p in range(valid):
+            out[p, k, k] = 0.0
         for l in range(k + 1, m):
             # Σ_r [ζ_kr (η_lr + √2 ξ_l) − ζ_lr (η_kr + √2 ξ_k)] / r
-            acc = 0.0
+            for p in range(valid):
+                acc[p] = 0.0
             for r in range(n):
-                zk, zl = normals[k * n + r], normals[l * n + r]
-                ek, el = normals[m * n + k * n + r], normals[m * n + l * n + r]
-                acc += (zk * (el + root2 * xi[l]) - zl * (ek + root2 * xi[k])) * inverse[r]
+                zk, zl = (k * n + r) * LANES, (l * n + r) * LANES
+                ek, el = (m * n + k * n + r) * LANES, (m * n + l * n + r) * LANES
+                for p in range(valid):
+                    acc[p] += (normals[zk + p] * (normals[el + p] + root2 * xi[l * LANES + p])
+                               - normals[zl + p] * (normals[ek + p] + root2 * xi[k * LANES + p])) * inverse[r]
             # tail: a_n (Ψ_k ξ_l − Ψ_l ξ_k + G_kl)
-            acc += tail * (normals[2 * m * n + k] * xi[l] - normals[2 * m * n + l] * xi[k] + normals[g])
+            psi_k, psi_l = (2 * m * n + k) * LANES, (2 * m * n + l) * LANES
+            for p in range(valid):
+                acc[p] += tail * (normals[psi_k + p] * xi[l * LANES + p] - normals[psi_l + p] * xi[k * LANES + p]
+                                  + normals[g * LANES + p])
+                out[p, k, l] = scale * acc[p]
+                out[p, l, k] = -scale * acc[p]
             g += 1
-            out[k, l] = scale * acc
-            out[l, k] = -scale * acc
 
 
 @_jit
 def mr_areas(xi, normals, n, h, tail):
     """Areas per row from given normals: xi (S, m), normals (S, 2mn + m + m(m−1)/2) -> (S, m, m).
     ``tail`` = a_n = √(2 ψ'(n + 1)); see :func:`srkmk.levy.mr_areas`."""
-    out = np.empty((xi.shape[0], xi.shape[1], xi.shape[1]))
+    S, m, K = xi.shape[0], xi.shape[1], normals.shape[1]
+    out = np.empty((S, m, m))
     inverse = 1.0 / np.arange(1.0, n + 1.0)
-    for s in range(xi.shape[0]):
-        _mr_area_step(xi[s], normals[s], n, inverse, tail, h / (2.0 * math.pi), out[s])
+    xi_lane, normals_lane, acc = np.empty(m * LANES), np.empty(K * LANES), np.empty(LANES)
+    for s0 in range(0, S, LANES):
+        valid = min(LANES, S - s0)
+        for p in range(valid):
+            for k in range(m):
+                xi_lane[k * LANES + p] = xi[s0 + p, k]
+            for j in range(K):
+                normals_lane[j * LANES + p] = normals[s0 + p, j]
+        _lane_areas(xi_lane, normals_lane, n, valid, inverse, tail, h / (2.0 * math.pi), acc, out[s0:s0 + valid])
     return out
 
 
 @_jit
 def mr_areas_streams(states, dW, h, n, tail, out):
     """Areas of dW (P, S, m) into out (P, S, m, m), drawing each path's normals step by step
-    from its xoshiro256++ stream (row p of ``states``, advanced in place)."""
+    from its xoshiro256++ stream (row p of ``states``, advanced in place).
+
+    A lane's paths draw their j-th normal together: the first ziggurat test on every path,
+    branch-free, then the rare paths that failed it finish on their own (``normal_after``)."""
     P, S, m = dW.shape
-    normals = np.empty(2 * m * n + m + m * (m - 1) // 2)
-    xi = np.empty(m)
+    K = 2 * m * n + m + m * (m - 1) // 2
+    normals, xi, acc = np.empty(K * LANES), np.empty(m * LANES), np.empty(LANES)
+    s0, s1, s2, s3 = np.empty(LANES, np.uint64), np.empty(LANES, np.uint64), np.empty(LANES, np.uint64), np.empty(LANES, np.uint64)
+    first = np.empty(LANES, dtype=np.uint64)
+    accepted = np.empty(LANES, dtype=np.bool_)
     inverse = 1.0 / np.arange(1.0, n + 1.0)
     root_h = math.sqrt(h)
-    for p in range(P):
+    for p0 in range(0, P, LANES):
+        valid = min(LANES, P - p0)
+        for p in range(valid):
+            s0[p], s1[p], s2[p], s3[p] = states[p0 + p, 0], states[p0 + p, 1], states[p0 + p, 2], states[p0 + p, 3]
         for s in range(S):
-            fill_normals(states, p, normals)
             for k in range(m):
-                xi[k] = dW[p, s, k] / root_h
-            _mr_area_step(xi, normals, n, inverse, tail, h / (2.0 * math.pi), out[p, s])
+                for p in range(valid):
+                    xi[k * LANES + p] = dW[p0 + p, s, k] / root_h
+            for j in range(K):
+                rejected = False
+                for p in range(valid):
+                    u, s0[p], s1[p], s2[p], s3[p] = next_uint64(s0[p], s1[p], s2[p], s3[p])
+                    x, _, negative, accepted[p] = accept_at_once(u)
+                    normals[j * LANES + p] = -x if negative else x
+                    first[p] = u
+                    rejected |= not accepted[p]
+                if rejected:
+                    for p in range(valid):
+                        if not accepted[p]:
+                            normals[j * LANES + p], s0[p], s1[p], s2[p], s3[p] = normal_after(
+                                first[p], s0[p], s1[p], s2[p], s3[p])
+            _lane_areas(xi, normals, n, valid, inverse, tail, h / (2.0 * math.pi), acc, out[p0:p0 + valid, s])
+        for p in range(valid):
+            states[p0 + p, 0], states[p0 + p, 1], states[p0 + p, 2], states[p0 + p, 3] = s0[p], s1[p], s2[p], s3[p]
     return out
 
 

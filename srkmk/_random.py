@@ -76,16 +76,19 @@ def next_double(s0, s1, s2, s3):
 
 
 @helper
-def normal(s0, s1, s2, s3):
-    """A standard normal (ziggurat) and the next state: (x, s0, s1, s2, s3)."""
+def accept_at_once(u):
+    """The ziggurat's first test on one output u: (x, i, negative, accepted), x = U X[i] ≥ 0."""
+    i = np.int64(u & np.uint64(127))
+    negative = (u >> np.uint64(7)) & np.uint64(1)
+    U = (u >> np.uint64(11)) * _UNIT
+    return U * _X[i], i, negative, U < _K[i]
+
+
+@helper
+def normal_after(u, s0, s1, s2, s3):
+    """The ziggurat's normal when its draw u failed the first test: (x, s0, s1, s2, s3)."""
     while True:
-        u, s0, s1, s2, s3 = next_uint64(s0, s1, s2, s3)
-        i = np.int64(u & np.uint64(127))
-        negative = (u >> np.uint64(7)) & np.uint64(1)
-        U = (u >> np.uint64(11)) * _UNIT
-        x = U * _X[i]
-        if U < _K[i]:
-            return (-x if negative else x), s0, s1, s2, s3
+        x, i, negative, _ = accept_at_once(u)
         if i == 0:  # the tail beyond r (Marsaglia 1964)
             while True:
                 a, s0, s1, s2, s3 = next_double(s0, s1, s2, s3)
@@ -96,6 +99,20 @@ def normal(s0, s1, s2, s3):
         c, s0, s1, s2, s3 = next_double(s0, s1, s2, s3)
         if _F[i] + c * (_F[i - 1] - _F[i]) < math.exp(-0.5 * x * x):
             return (-x if negative else x), s0, s1, s2, s3
+        u, s0, s1, s2, s3 = next_uint64(s0, s1, s2, s3)
+        x, i, negative, accepted = accept_at_once(u)
+        if accepted:
+            return (-x if negative else x), s0, s1, s2, s3
+
+
+@helper
+def normal(s0, s1, s2, s3):
+    """A standard normal (ziggurat) and the next state: (x, s0, s1, s2, s3)."""
+    u, s0, s1, s2, s3 = next_uint64(s0, s1, s2, s3)
+    x, i, negative, accepted = accept_at_once(u)
+    if accepted:
+        return (-x if negative else x), s0, s1, s2, s3
+    return normal_after(u, s0, s1, s2, s3)
 
 
 @helper

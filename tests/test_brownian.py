@@ -11,7 +11,7 @@ import pytest
 from scipy import stats
 
 import srkmk
-from srkmk import BrownianPaths, Increments, Solver, simulate, solve
+from srkmk import BrownianPaths, Increments, Solver, _random, levy, simulate, solve
 
 Z_TOL = 5.0  # standard errors; see module docstring
 
@@ -333,3 +333,17 @@ def test_simulate_runs_share_paths_with_solve(auv):
     both = simulate(sde, y0, [(Solver("SRIW1"), 16), (Solver("SRIW1"), 64)], path)
     fine = simulate(sde, y0, [(Solver("SRIW1"), 64)], path)
     assert np.array_equal(both[1], fine[0])
+
+
+def test_areas_drawn_in_lanes_equal_each_path_drawn_alone():
+    # 130 paths: two whole lanes of 64 and a partial one; the lane ziggurat against the scalar one
+    bp = BrownianPaths(n_paths=130, n_noise=3, T=1.0, n_steps=8, seed=5)
+    together = bp.increments()
+    states = bp._area_states(range(130))
+    for p in (0, 63, 64, 129):
+        alone = bp.increments(range(p, p + 1))
+        assert np.array_equal(alone.area[0], together.area[p]) and np.array_equal(alone.dW[0], together.dW[p])
+        draws = _random.normals(states[p:p + 1].copy(), np.empty((1, 8 * levy.mr_normals(3, bp.n_terms))))
+        xi = together.dW[p] / np.sqrt(bp.h)
+        expected = levy.mr_areas(xi, draws.reshape(8, -1), bp.n_terms, bp.h)
+        assert np.array_equal(expected, together.area[p])
