@@ -97,6 +97,19 @@ def test_executors_are_bit_identical_to_serial(problem, client, chunk):
     assert _same(sk.simulate(sde, y0, runs, path, executor=client, chunk_paths=chunk), serial)
 
 
+def test_the_matrix_lane_kernel_on_dask_is_bit_identical_to_serial(client):
+    # chapter 4's isospectral flow through the kernels of srkmk._lanes_matrix, re-planned on the workers
+    son, C, D = sk.so(4), np.diag([1.0, 0.5, -0.5, -1.0]), np.diag([0.0, 1.0, 0.0, -1.0])
+    basis = np.eye(16).reshape(16, 4, 4)
+    L = np.stack([0.5 * son.vee(C @ basis - basis @ C).T, 0.6 * son.vee(basis @ D - D @ basis).T])
+    sde, Y0 = sk.ManifoldSDE.affine(sk.isospectral(4), L), np.eye(4) + 0.3 * np.ones((4, 4))
+    path = sk.BrownianPaths(300, 1, 1.0, 2**5, seed=11)
+    runs = [(sk.Solver("SRIW1"), 2**5), (sk.Solver("SRI2", form="ambient"), 2**4)]
+    assert sk.Solver("SRIW1").compiled_for(sde)
+    assert _same(sk.simulate(sde, Y0, runs, path, executor=client, chunk_paths=77),
+                 sk.simulate(sde, Y0, runs, path, workers=1))
+
+
 @pytest.mark.parametrize("workers", [1, 2])
 def test_dask_expectation_equals_the_exact_mean_of_the_final_states(problem, client, workers):
     sde, y0, runs, path, serial = problem

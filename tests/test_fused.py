@@ -285,17 +285,25 @@ def test_advance_and_simulate_take_any_real_state_array(kind):
 def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
     """Kernels compiled in the process and kernels loaded from the disk cache agree bit for bit."""
     script = textwrap.dedent("""
+        import sys
         import numpy as np, srkmk as sk
+        sys.path.insert(0, r"{tests}")
+        from test_fused import _sym4
         y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
-        np.save(r"{out}", y)
+        sym, Y0 = _sym4()  # and a kernel of srkmk._lanes_matrix
+        Y = sk.solve(sym, Y0, 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
+        np.save(r"{out}", np.concatenate([y.ravel(), Y.ravel()]))
     """)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     results = []
     for run in ("cold", "warm"):
         out = tmp_path / f"{run}.npy"
-        subprocess.run([sys.executable, "-c", script.format(out=out)], check=True, env=env, timeout=600)
+        subprocess.run([sys.executable, "-c", script.format(out=out, tests=os.path.dirname(__file__))], check=True,
+                       env=env, timeout=600)
         results.append(np.load(out))
     here = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
+    sym, Y0 = _sym4()
+    here = np.concatenate([here.ravel(), sk.solve(sym, Y0, 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5).ravel()])
     assert np.array_equal(results[0], results[1]) and np.array_equal(results[0], here)
 
 
