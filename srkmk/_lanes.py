@@ -708,7 +708,7 @@ def workspace(srkmk: bool, d: int, D: int, m: int, s: int, matrix_size: int = 1)
     corr (d); t1, t2, tk (D). stages: b(X) (m, dim), a(H0_i) (s, dim), b^k(H_i) (s, m, dim), and
     per path I (m, m) and the weights (s, m), and the lane scratch: flags, first non-finite step,
     source path (int); ΔW (m); I_(1,0)/h, a stage scale, θ² and six coefficients (1); two algebra
-    elements T, S of the series (max(6, d)); ten matrices of size ``matrix_size`` and the squarings
+    elements T, S of the series (max(6, d)); ten matrices ``matrix_size`` × ``matrix_size`` and the squarings
     of the matrix exponential (:mod:`srkmk._lanes_matrix`; ``matrix_size`` is 1 for the others).
     """
     dim = d if srkmk else D

@@ -17,7 +17,9 @@ layout of :mod:`srkmk._lanes` (a matrix of a lane is flat, entry (i, j, l) at (i
   of :func:`srkmk.lie.dexp` with scipy's Padé ``expm``: both agree to rounding;
 * dexp⁻¹ and its derivative: the truncated Bernoulli series on the bracket (no closed form);
 * the radius flag OUTSIDE where the spectral norm ‖X‖₂ ≥ π: ‖X‖_F < π clears a path at once,
-  and on the rare paths with ‖X‖_F ≥ π, ‖X‖₂² is the largest eigenvalue of XᵀX by power iteration.
+  and on the rare paths with ‖X‖_F ≥ π, ‖X‖₂² is the largest eigenvalue of XᵀX by power iteration
+  (which approaches it from below: a path within the iteration's error of the radius may go
+  unflagged, where the numpy path, with the exact norm, warns).
 
 Scratch: the lane scratch ``lw`` of :func:`srkmk._lanes.workspace`, series vectors in lw[7] and
 lw[8], matrices in lw[9:].
