@@ -9,7 +9,6 @@ CPU time its workers used and the load average (1 minute) before and after it, a
 """
 from __future__ import annotations
 
-import os
 import time
 from contextlib import contextmanager
 

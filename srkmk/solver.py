@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _jit, _lanes, _lanes_matrix, levy
+from . import _jit, _lanes, _lanes_matrix
 from . import _validation as check
 from .brownian import Increments
 from .lie import _dexpinv_coefficients, _raise_singular, _warn_outside_radius

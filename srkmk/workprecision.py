@@ -40,7 +40,6 @@ ratios travel better.
 """
 from __future__ import annotations
 
-import os
 import time
 import warnings
 from collections.abc import Sequence
@@ -568,7 +567,7 @@ def strong_work_precision(problem: Problem, methods: Sequence[Method], levels, r
     seed, targets = _seed_and_targets(seed, targets)
     say = progress or (lambda message: None)
     start, load0 = time.perf_counter(), load_average()
-    sde, T, m = problem.sde, problem.T, problem.sde.n_noise
+    T, m = problem.T, problem.sde.n_noise
     for method in methods:
         method.solver.scheme.check_noise(m)
         if not method.levels(levels):
