@@ -152,6 +152,15 @@ def _closed(k, x):
     return -(g2 + 2.0 * _dc1_closed(x)) / x
 
 
+@_inline
+def _taylor(k, n, x):
+    # the first n Taylor terms of coefficient k at x, by Horner
+    out = _TAYLOR[k, n - 1]
+    for j in range(n - 2, -1, -1):
+        out = out * x + _TAYLOR[k, j]
+    return out
+
+
 @_helper
 def _coef_tiered(k, x):
     if x > _X0[k]:
@@ -162,20 +171,14 @@ def _coef_tiered(k, x):
         if x <= _TIERS[t]:
             n = _NTERMS_TIER[k, t]
             break
-    out = _TAYLOR[k, n - 1]
-    for j in range(n - 2, -1, -1):
-        out = out * x + _TAYLOR[k, j]
-    return out
+    return _taylor(k, n, x)
 
 
 @_inline
 def fast_coef(k, x):
     """Coefficient k at 0 ≤ x ≤ FAST_X by Horner on a fixed number of Taylor terms, unrolled and
     branch-free (exact to unit roundoff there; the lane kernels evaluate it on every path)."""
-    out = _TAYLOR[k, _FAST_TERMS - 1]
-    for j in range(_FAST_TERMS - 2, -1, -1):
-        out = out * x + _TAYLOR[k, j]
-    return out
+    return _taylor(k, _FAST_TERMS, x)
 
 
 @_inline
