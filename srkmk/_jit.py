@@ -32,8 +32,8 @@ AVAILABLE = _numba is not None
 # reassociation, once the stage loops were unrolled: 4.4e-16 on 2), so a dask worker with a
 # warm cache and a fresh client would disagree. IEEE costs no measurable speed here.
 _PACKAGE = Path(__file__).resolve().parent
-_KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_kernels.py", "_path_kernels.py",
-                   "_lanes.py", "_lanes_matrix.py")
+_KERNEL_SOURCES = ("_jit.py", "_series.py", "_random.py", "_numpy_random.py", "_kernels.py",
+                   "_path_kernels.py", "_lanes.py", "_lanes_matrix.py")
 
 
 def _refresh_cache() -> None:

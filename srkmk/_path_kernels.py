@@ -18,7 +18,8 @@ import numpy as np
 
 from ._jit import helper as _helper
 from ._jit import jit as _jit
-from ._random import accept_at_once, next_uint64, normal_after
+from . import _random as ziggurat
+from ._random import next_uint64, normal_after
 
 
 # --- Lévy areas (srkmk.levy) ------------------------------------------------------------------------
@@ -93,7 +94,8 @@ def mr_areas_streams(states, dW, h, n, tail, out):
     K = 2 * m * n + m + m * (m - 1) // 2
     normals, xi, acc = np.empty(K * LANES), np.empty(m * LANES), np.empty(LANES)
     s0, s1, s2, s3 = np.empty(LANES, np.uint64), np.empty(LANES, np.uint64), np.empty(LANES, np.uint64), np.empty(LANES, np.uint64)
-    first = np.empty(LANES, dtype=np.uint64)
+    first, top52 = np.empty(LANES, dtype=np.uint64), np.empty(LANES, dtype=np.uint64)
+    top52_plus_2p52 = top52.view(np.float64)
     accepted = np.empty(LANES, dtype=np.bool_)
     inverse = 1.0 / np.arange(1.0, n + 1.0)
     root_h = math.sqrt(h)
@@ -106,12 +108,18 @@ def mr_areas_streams(states, dW, h, n, tail, out):
                 for p in range(valid):
                     xi[k * LANES + p] = dW[p0 + p, s, k] / root_h
             for j in range(K):
-                rejected = False
                 for p in range(valid):
-                    u, s0[p], s1[p], s2[p], s3[p] = next_uint64(s0[p], s1[p], s2[p], s3[p])
-                    x, _, negative, accepted[p] = accept_at_once(u)
-                    normals[j * LANES + p] = -x if negative else x
-                    first[p] = u
+                    first[p], s0[p], s1[p], s2[p], s3[p] = next_uint64(s0[p], s1[p], s2[p], s3[p])
+                    top52[p] = (first[p] >> np.uint64(12)) | ziggurat.EXPONENT_52
+                rejected = False
+                for p in range(valid):  # accept_at_once, with the uniform's 53 bits made a double exactly
+                    u = first[p]
+                    i = np.int64(u & np.uint64(127))
+                    last_bit = 1.0 if (u >> np.uint64(11)) & np.uint64(1) else 0.0
+                    U = (2.0 * (top52_plus_2p52[p] - 4503599627370496.0) + last_bit) * ziggurat.UNIT
+                    x = U * ziggurat.X[i]
+                    normals[j * LANES + p] = -x if (u >> np.uint64(7)) & np.uint64(1) else x
+                    accepted[p] = U < ziggurat.K[i]
                     rejected |= not accepted[p]
                 if rejected:
                     for p in range(valid):

@@ -46,8 +46,12 @@ def _tables():
     return X, K, F
 
 
-_X, _K, _F = _tables()
-_UNIT = 2.0**-53
+X, K, F = _tables()
+UNIT = 2.0**-53
+#: The bits of 2^52: set over a 52-bit integer a, they make the double 2^52 + a exactly. Lane loops
+#: convert integers to doubles so, since AVX2 has no conversion of 64-bit integers (with it, they
+#: would not vectorise).
+EXPONENT_52 = np.uint64(0x4330000000000000)
 
 
 @helper
@@ -72,7 +76,7 @@ def next_uint64(s0, s1, s2, s3):
 def next_double(s0, s1, s2, s3):
     """A uniform double in [0, 1) from the top 53 bits, and the next state."""
     u, s0, s1, s2, s3 = next_uint64(s0, s1, s2, s3)
-    return (u >> np.uint64(11)) * _UNIT, s0, s1, s2, s3
+    return (u >> np.uint64(11)) * UNIT, s0, s1, s2, s3
 
 
 @helper
@@ -80,8 +84,8 @@ def accept_at_once(u):
     """The ziggurat's first test on one output u: (x, i, negative, accepted), x = U X[i] ≥ 0."""
     i = np.int64(u & np.uint64(127))
     negative = (u >> np.uint64(7)) & np.uint64(1)
-    U = (u >> np.uint64(11)) * _UNIT
-    return U * _X[i], i, negative, U < _K[i]
+    U = (u >> np.uint64(11)) * UNIT
+    return U * X[i], i, negative, U < K[i]
 
 
 @helper
@@ -97,7 +101,7 @@ def normal_after(u, s0, s1, s2, s3):
                 if yy + yy >= xx * xx:
                     return (-(_R + xx) if negative else _R + xx), s0, s1, s2, s3
         c, s0, s1, s2, s3 = next_double(s0, s1, s2, s3)
-        if _F[i] + c * (_F[i - 1] - _F[i]) < math.exp(-0.5 * x * x):
+        if F[i] + c * (F[i - 1] - F[i]) < math.exp(-0.5 * x * x):
             return (-x if negative else x), s0, s1, s2, s3
         u, s0, s1, s2, s3 = next_uint64(s0, s1, s2, s3)
         x, i, negative, accepted = accept_at_once(u)

@@ -6,7 +6,7 @@ runs ``(Solver, n_steps)``, the Brownian path and the block length. It plans its
 from those on construction, so a worker that receives one (pickled) re-plans it once; nothing
 is reverse-engineered. :meth:`ChunkTask.run` integrates one chunk.
 
-* Serially, or on threads (compiled kernels and numpy's random generators release the GIL):
+* Serially, or on threads (the compiled kernels, the increments' generator among them, release the GIL):
   one path, :func:`run_chunks` with ``workers``, or a ``ThreadPoolExecutor`` as ``executor``.
 * On another ``concurrent.futures`` executor (processes): the task is serialised once with
   cloudpickle and planned once per worker process.

@@ -3,8 +3,10 @@
 Each path p has its own random streams, so a path's increments depend neither on how
 paths are split into chunks nor on how time is split into blocks:
 
-* ``SeedSequence(entropy, spawn_key=(..., p))`` gives, on every fine step of length h, two
-  standard normals per noise, z and ζ, and (Kloeden & Platen 1992, Sec. 10.4)
+* ``Generator(PCG64(SeedSequence(entropy, spawn_key=(..., p))))`` gives, on every fine step
+  of length h, two standard normals per noise, z and ζ (drawn, bit for bit, by the compiled
+  port of numpy's seeding, PCG64 and ziggurat in :mod:`srkmk._numpy_random`, or by numpy
+  itself without numba), and (Kloeden & Platen 1992, Sec. 10.4)
 
       ΔW = √h z,    I_(k,0) = ∫ (W_k(s) − W_k(t_n)) ds = (h/2) (ΔW_k + √h ζ_k / √3);
 
@@ -25,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _path_kernels
+from . import _jit, _numpy_random, _path_kernels
 from . import _validation as check
 from . import levy
 
@@ -169,12 +171,33 @@ class BrownianPaths:
         root = self._root
         return np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + key)
 
-    def _stream(self, path: int) -> np.random.Generator:
-        return np.random.Generator(np.random.PCG64(self._seed(path)))
+    def _seed_words(self, paths: range, *key: int) -> np.ndarray:
+        """``self._seed(p, *key).generate_state(4, np.uint64)`` for p in ``paths``: (paths, 4)."""
+        if not _jit.AVAILABLE:
+            return np.stack([self._seed(p, *key).generate_state(4, np.uint64) for p in paths])
+        return _numpy_random.child_states(_numpy_random.entropy_words(self._root), _numpy_random.POOL_SIZE,
+                                          paths.start, np.array(key, dtype=np.uint64),
+                                          np.empty((len(paths), 4), np.uint64))
+
+    def _streams(self, paths: range):
+        """The paths' numpy streams ``Generator(PCG64(self._seed(p)))``: compiled, their PCG64
+        states (4, paths); without numba, the Generators themselves."""
+        if not _jit.AVAILABLE:
+            return [np.random.Generator(np.random.PCG64(self._seed(p))) for p in paths]
+        return _numpy_random.pcg64_states(self._seed_words(paths), np.empty((4, len(paths)), np.uint64))
+
+    @staticmethod
+    def _fill(streams, z: np.ndarray) -> None:
+        """z[k] ← the next z[k].size standard normals of stream k, as ``standard_normal(out=z[k])``."""
+        if not _jit.AVAILABLE:
+            for k, stream in enumerate(streams):
+                stream.standard_normal(out=z[k])
+            return
+        _numpy_random.standard_normals(streams, z)
 
     def _area_states(self, paths: range, *key: int) -> np.ndarray:
         """xoshiro256++ states (paths, 4) for the areas, seeded from SeedSequence(…, path, 1, *key)."""
-        return np.stack([self._seed(p, 1, *key).generate_state(4, np.uint64) for p in paths])
+        return self._seed_words(paths, 1, *key)
 
     def _check_paths(self, paths) -> range:
         if not isinstance(paths, range) or paths.step != 1 or paths.start < 0 or paths.stop > self.n_paths \
@@ -220,16 +243,14 @@ class BrownianPaths:
     def _blocks(self, paths, block_steps, factors, I10, areas):
         m, h = self.n_noise, self.h
         areas = areas and self.levy_area in ("mr", "resampled")
-        streams = [self._stream(p) for p in paths]
+        streams = self._streams(paths)
         area_states = self._area_states(paths) if areas else None
         resampled = {f: self._area_states(paths, f)
                      for f in factors if f > 1 and areas and self.levy_area == "resampled"}
         sqrt_h = np.sqrt(h)
         z = np.empty((len(paths), block_steps, 2, m))
         for _ in range(self.n_steps // block_steps):
-            # Sampling is the one place that loops over paths: one call per path and block.
-            for k, stream in enumerate(streams):
-                stream.standard_normal(out=z[k])
+            self._fill(streams, z)
             dW = sqrt_h * z[:, :, 0]
             fine = Increments._unchecked(
                 h, dW,
