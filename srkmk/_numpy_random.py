@@ -41,25 +41,78 @@ else:  # without numba, numpy draws the normals itself
     _KI = _WI = _FI = _KF = None
     _NOR_R = _NOR_INV_R = None
 
-# --- SeedSequence (numpy/random/bit_generator.pyx) ---------------------------------------------
+# --- SeedSequence (numpy/random/bit_generator.pyx), vectorised over paths in numpy -----------
 
-_MASK32 = np.uint64(0xFFFFFFFF)
-_INIT_A, _MULT_A = np.uint64(0x43B0D7E5), np.uint64(0x931E8875)
-_INIT_B, _MULT_B = np.uint64(0x8B51F9DD), np.uint64(0x58F38DED)
-_MIX_MULT_L, _MIX_MULT_R = np.uint64(0xCA01F9DD), np.uint64(0x4973F715)
-_XSHIFT = np.uint64(16)
+_INIT_A, _MULT_A = np.uint32(0x43B0D7E5), np.uint32(0x931E8875)
+_INIT_B, _MULT_B = np.uint32(0x8B51F9DD), np.uint32(0x58F38DED)
+_MIX_MULT_L, _MIX_MULT_R = np.uint32(0xCA01F9DD), np.uint32(0x4973F715)
+_XSHIFT = np.uint32(16)
 #: numpy's default pool size, that of every SeedSequence srkmk makes.
 POOL_SIZE = 4
 
 
-def entropy_words(seed: np.random.SeedSequence, pool_size: int = POOL_SIZE) -> np.ndarray:
-    """The 32-bit words a child ``SeedSequence(seed.entropy, spawn_key=seed.spawn_key + key,
-    pool_size=pool_size)`` hashes before the words of ``key``: the run entropy padded with
-    zeros to the pool size (numpy pads whenever there is a spawn key), then the words of
-    ``seed.spawn_key``."""
-    run = _words(seed.entropy)
-    run = run + [0] * max(0, pool_size - len(run))
-    return np.array(run + _words(tuple(seed.spawn_key)), dtype=np.uint64)
+def child_words(seed: np.random.SeedSequence, paths: range, suffix: tuple[int, ...] = (), n_words: int = 4,
+                pool_size: int = POOL_SIZE) -> np.ndarray:
+    """``SeedSequence(seed.entropy, spawn_key=seed.spawn_key + (p, *suffix), pool_size=pool_size)
+    .generate_state(n_words, np.uint64)`` for every p in ``paths``: (len(paths), n_words) uint64.
+
+    numpy's hash on uint32 arrays, one row per path (arithmetic mod 2^32, as numpy's C); a path
+    whose index needs two words hashes one word more, so the hash constants are per path."""
+    prefix = _words(seed.entropy)
+    prefix += [0] * max(0, pool_size - len(prefix))  # numpy pads whenever there is a spawn key
+    prefix += _words(tuple(seed.spawn_key))
+    tail = _words(tuple(suffix))
+    p = np.arange(paths.start, paths.stop, dtype=np.uint64)
+    two = p >= 2**32
+    P, start = len(p), len(prefix)
+    entropy = np.zeros((P, start + 2 + len(tail)), dtype=np.uint32)
+    entropy[:, :start] = prefix
+    entropy[:, start] = (p & np.uint64(0xFFFFFFFF)).astype(np.uint32)
+    entropy[two, start + 1] = (p[two] >> np.uint64(32)).astype(np.uint32)
+    entropy[two, start + 2:] = tail
+    entropy[~two, start + 1:start + 1 + len(tail)] = tail
+    length = start + 1 + two + len(tail)
+    with np.errstate(over="ignore"):
+        pool = _mix_entropy(entropy, length, pool_size)
+        state = np.empty((P, 2 * n_words), dtype=np.uint32)
+        hash_const = _INIT_B
+        for i in range(2 * n_words):  # generate_state
+            value = (pool[:, i % pool_size] ^ hash_const) * (hash_const * _MULT_B)
+            hash_const = hash_const * _MULT_B
+            state[:, i] = value ^ (value >> _XSHIFT)
+    low, high = state[:, 0::2].astype(np.uint64), state[:, 1::2].astype(np.uint64)
+    return low | (high << np.uint64(32))
+
+
+def _mix_entropy(entropy: np.ndarray, length: np.ndarray, pool_size: int) -> np.ndarray:
+    """numpy's ``mix_entropy`` of the first ``length[p]`` words of row p: the pools (P, pool_size)."""
+    P = entropy.shape[0]
+    hash_const = np.full(P, _INIT_A, dtype=np.uint32)
+
+    def hashmix(value, active=None):
+        nonlocal hash_const
+        value = value ^ hash_const
+        advanced = hash_const * _MULT_A
+        hash_const = advanced if active is None else np.where(active, advanced, hash_const)
+        value = value * hash_const
+        return value ^ (value >> _XSHIFT)
+
+    def mix(x, y):
+        result = _MIX_MULT_L * x - _MIX_MULT_R * y
+        return result ^ (result >> _XSHIFT)
+
+    pool = np.empty((P, pool_size), dtype=np.uint32)
+    for i in range(pool_size):  # every row has at least pool_size words (padded)
+        pool[:, i] = hashmix(entropy[:, i])
+    for i_src in range(pool_size):
+        for i_dst in range(pool_size):
+            if i_src != i_dst:
+                pool[:, i_dst] = mix(pool[:, i_dst], hashmix(pool[:, i_src]))
+    for i_src in range(pool_size, entropy.shape[1]):
+        active = i_src < length
+        for i_dst in range(pool_size):
+            pool[:, i_dst] = np.where(active, mix(pool[:, i_dst], hashmix(entropy[:, i_src], active)), pool[:, i_dst])
+    return pool
 
 
 def _words(x) -> list[int]:
@@ -76,96 +129,21 @@ def _words(x) -> list[int]:
     return [w for v in x for w in _words(v)]
 
 
-@helper
-def _hashmix(value, hash_const):
-    """numpy's ``hashmix``: (mixed value, next hash constant)."""
-    value = (value ^ hash_const) & _MASK32
-    hash_const = (hash_const * _MULT_A) & _MASK32
-    value = (value * hash_const) & _MASK32
-    return value ^ (value >> _XSHIFT), hash_const
-
-
-@helper
-def _mix(x, y):
-    result = (_MIX_MULT_L * x - _MIX_MULT_R * y) & _MASK32
-    return result ^ (result >> _XSHIFT)
-
-
-@helper
-def _append_words(entropy, n, value):
-    """Append the 32-bit words of ``value`` ≥ 0 (at least one) to ``entropy`` at n; the new n."""
-    entropy[n] = value & _MASK32
-    n += 1
-    value >>= np.uint64(32)
-    while value > 0:
-        entropy[n] = value & _MASK32
-        n += 1
-        value >>= np.uint64(32)
-    return n
-
-
-@helper
-def _pool(entropy, n, pool):
-    """``mix_entropy``: the pool of the first n words of ``entropy``, into ``pool``."""
-    size = pool.shape[0]
-    hash_const = _INIT_A
-    for i in range(size):
-        pool[i], hash_const = _hashmix(entropy[i] if i < n else np.uint64(0), hash_const)
-    for i_src in range(size):
-        for i_dst in range(size):
-            if i_src != i_dst:
-                mixed, hash_const = _hashmix(pool[i_src], hash_const)
-                pool[i_dst] = _mix(pool[i_dst], mixed)
-    for i_src in range(size, n):
-        for i_dst in range(size):
-            mixed, hash_const = _hashmix(entropy[i_src], hash_const)
-            pool[i_dst] = _mix(pool[i_dst], mixed)
-
-
-@helper
-def _generate_state64(pool, out):
-    """``generate_state(len(out), np.uint64)`` from the pool: little-endian pairs of words."""
-    hash_const = _INIT_B
-    for i in range(2 * out.shape[0]):
-        value = (pool[i % pool.shape[0]] ^ hash_const) & _MASK32
-        hash_const = (hash_const * _MULT_B) & _MASK32
-        value = (value * hash_const) & _MASK32
-        value ^= value >> _XSHIFT
-        if i % 2 == 0:
-            out[i // 2] = value
-        else:
-            out[i // 2] |= value << np.uint64(32)
-
-
-@jit
-def child_states(prefix, pool_size, first_path, suffix, out):
-    """``SeedSequence(entropy, spawn_key=key + (p, *suffix), pool_size=pool_size)
-    .generate_state(W, np.uint64)`` for p = first_path, first_path + 1, … into the rows of
-    out (paths, W), where ``prefix = entropy_words(SeedSequence(entropy, spawn_key=key))``."""
-    entropy = np.empty(prefix.shape[0] + 2 * (1 + suffix.shape[0]), dtype=np.uint64)
-    entropy[:prefix.shape[0]] = prefix
-    pool = np.empty(pool_size, dtype=np.uint64)
-    for i in range(out.shape[0]):
-        n = _append_words(entropy, prefix.shape[0], np.uint64(first_path + i))
-        for v in suffix:
-            n = _append_words(entropy, n, v)
-        _pool(entropy, n, pool)
-        _generate_state64(pool, out[i])
-    return out
-
-
 # --- PCG64 (numpy/random/src/pcg64/pcg64.h) ---------------------------------------------------
 
 _MULT_HI, _MULT_LO = np.uint64(2549297995355413924), np.uint64(4865540595714422341)
+# uint64 constants as globals: numba freezes a global once, but types a call np.uint64(k) at every use
+_U0, _U1, _U8, _U9, _U11, _U32, _U58, _U63, _U64 = (np.uint64(k) for k in (0, 1, 8, 9, 11, 32, 58, 63, 64))
+_BYTE, _MASK32, _MASK52 = np.uint64(0xFF), np.uint64(0xFFFFFFFF), np.uint64(0x000FFFFFFFFFFFFF)
 
 
 @helper
 def _mulhi(a, b):
     """The high 64 bits of the 128-bit product of two uint64."""
-    a0, a1, b0, b1 = a & _MASK32, a >> np.uint64(32), b & _MASK32, b >> np.uint64(32)
-    t = a1 * b0 + ((a0 * b0) >> np.uint64(32))
+    a0, a1, b0, b1 = a & _MASK32, a >> _U32, b & _MASK32, b >> _U32
+    t = a1 * b0 + ((a0 * b0) >> _U32)
     w = (t & _MASK32) + a0 * b1
-    return a1 * b1 + (t >> np.uint64(32)) + (w >> np.uint64(32))
+    return a1 * b1 + (t >> _U32) + (w >> _U32)
 
 
 @helper
@@ -181,14 +159,14 @@ def _step(hi, lo, inc_hi, inc_lo):
 def next_uint64(hi, lo, inc_hi, inc_lo):
     """One PCG64 output and the state's next (hi, lo) halves: (output, hi, lo)."""
     hi, lo = _step(hi, lo, inc_hi, inc_lo)
-    x, rot = hi ^ lo, hi >> np.uint64(58)
-    return (x >> rot) | (x << ((np.uint64(64) - rot) & np.uint64(63))), hi, lo
+    x, rot = hi ^ lo, hi >> _U58
+    return (x >> rot) | (x << ((_U64 - rot) & _U63)), hi, lo
 
 
 @helper
 def _next_double(hi, lo, inc_hi, inc_lo):
     r, hi, lo = next_uint64(hi, lo, inc_hi, inc_lo)
-    return (r >> np.uint64(11)) * (1.0 / 9007199254740992.0), hi, lo
+    return (r >> _U11) * (1.0 / 9007199254740992.0), hi, lo
 
 
 @jit
@@ -197,9 +175,9 @@ def pcg64_states(seeds, out):
     ``pcg64_set_seed``: seed = words 0–1, increment = (words 2–3 << 1) | 1 (in 128 bits).
     Rows of the state: the high and low halves of the state, then of the increment."""
     for p in range(seeds.shape[0]):
-        inc_hi = (seeds[p, 2] << np.uint64(1)) | (seeds[p, 3] >> np.uint64(63))
-        inc_lo = (seeds[p, 3] << np.uint64(1)) | np.uint64(1)
-        hi, lo = _step(np.uint64(0), np.uint64(0), inc_hi, inc_lo)
+        inc_hi = (seeds[p, 2] << _U1) | (seeds[p, 3] >> _U63)
+        inc_lo = (seeds[p, 3] << _U1) | _U1
+        hi, lo = _step(_U0, _U0, inc_hi, inc_lo)
         lo_sum = lo + seeds[p, 1]
         hi, lo = _step(hi + seeds[p, 0] + np.uint64(lo_sum < lo), lo_sum, inc_hi, inc_lo)
         out[0, p], out[1, p], out[2, p], out[3, p] = hi, lo, inc_hi, inc_lo
@@ -211,10 +189,10 @@ def pcg64_states(seeds, out):
 @helper
 def _first_test(r):
     """The ziggurat's first test on a draw r: (x, accepted); 99.3% of draws end here."""
-    idx = np.int64(r & np.uint64(0xFF))
-    rabs = (r >> np.uint64(9)) & np.uint64(0x000FFFFFFFFFFFFF)
+    idx = np.int64(r & _BYTE)
+    rabs = (r >> _U9) & _MASK52
     x = rabs * _WI[idx]
-    if (r >> np.uint64(8)) & np.uint64(1):
+    if (r >> _U8) & _U1:
         x = -x
     return x, rabs < _KI[idx]
 
@@ -223,8 +201,8 @@ def _first_test(r):
 def _normal_after(r, hi, lo, inc_hi, inc_lo):
     """The normal of a draw r that failed the first test, drawing more: (x, hi, lo)."""
     while True:
-        idx = np.int64(r & np.uint64(0xFF))
-        rabs = (r >> np.uint64(9)) & np.uint64(0x000FFFFFFFFFFFFF)
+        idx = np.int64(r & _BYTE)
+        rabs = (r >> _U9) & _MASK52
         x, _ = _first_test(r)
         if idx == 0:  # the tail beyond r (Marsaglia 1964)
             while True:
@@ -232,7 +210,7 @@ def _normal_after(r, hi, lo, inc_hi, inc_lo):
                 v, hi, lo = _next_double(hi, lo, inc_hi, inc_lo)
                 xx, yy = -_NOR_INV_R * math.log1p(-u), -math.log1p(-v)
                 if yy + yy > xx * xx:
-                    return (-(_NOR_R + xx) if (rabs >> np.uint64(8)) & np.uint64(1) else _NOR_R + xx), hi, lo
+                    return (-(_NOR_R + xx) if (rabs >> _U8) & _U1 else _NOR_R + xx), hi, lo
         u, hi, lo = _next_double(hi, lo, inc_hi, inc_lo)
         if (_FI[idx - 1] - _FI[idx]) * u + _FI[idx] < math.exp(-0.5 * x * x):
             return x, hi, lo
@@ -247,15 +225,14 @@ _LANES, _TILE = 64, 32
 
 @jit
 def standard_normals(states, out):
-    """Fill out (P, …) with standard normals, row p in C order from PCG64 stream p of
-    ``states`` (4, P), advanced in place: numpy's ``Generator.standard_normal(out=out[p])``.
+    """Fill out (P, N) with standard normals, row p from PCG64 stream p of ``states`` (4, P),
+    advanced in place: numpy's ``Generator.standard_normal(out=out[p])``.
 
     Lanes of 64 paths draw their j-th normal together, branch-free so that the loop
     vectorises: the 52-bit uniform becomes a double by setting 2^52's exponent over it (exact,
     where AVX2 has no integer conversion), and the rare paths that fail the first test then
     finish on their own. Normals go out in tiles of 32 per path."""
-    flat = out.reshape(out.shape[0], -1)
-    P, N = flat.shape
+    P, N = out.shape
     hi, lo = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64)
     inc_hi, inc_lo = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64)
     draw, signed_bits, layer = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64), np.empty(_LANES, np.int64)
@@ -273,9 +250,9 @@ def standard_normals(states, out):
                 all_accepted = True
                 for p in range(valid):
                     r, hi[p], lo[p] = next_uint64(hi[p], lo[p], inc_hi[p], inc_lo[p])
-                    draw[p], layer[p] = r, np.int64(r & np.uint64(0xFF))
-                    signed_bits[p] = ((r >> np.uint64(9)) & np.uint64(0x000FFFFFFFFFFFFF)) | EXPONENT_52 \
-                        | (((r >> np.uint64(8)) & np.uint64(1)) << np.uint64(63))
+                    draw[p], layer[p] = r, np.int64(r & _BYTE)
+                    signed_bits[p] = ((r >> _U9) & _MASK52) | EXPONENT_52 \
+                        | (((r >> _U8) & _U1) << _U63)
                 for p in range(valid):
                     i = layer[p]
                     rabs = abs(signed_2p52[p]) - 4503599627370496.0
@@ -290,7 +267,7 @@ def standard_normals(states, out):
                                                                                 inc_hi[p], inc_lo[p])
             for p in range(valid):
                 for jj in range(width):
-                    flat[p0 + p, j0 + jj] = tile[jj * _LANES + p]
+                    out[p0 + p, j0 + jj] = tile[jj * _LANES + p]
         for p in range(valid):
             states[0, p0 + p], states[1, p0 + p] = hi[p], lo[p]
     return out

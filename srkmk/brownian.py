@@ -173,11 +173,7 @@ class BrownianPaths:
 
     def _seed_words(self, paths: range, *key: int) -> np.ndarray:
         """``self._seed(p, *key).generate_state(4, np.uint64)`` for p in ``paths``: (paths, 4)."""
-        if not _jit.AVAILABLE:
-            return np.stack([self._seed(p, *key).generate_state(4, np.uint64) for p in paths])
-        return _numpy_random.child_states(_numpy_random.entropy_words(self._root), _numpy_random.POOL_SIZE,
-                                          paths.start, np.array(key, dtype=np.uint64),
-                                          np.empty((len(paths), 4), np.uint64))
+        return _numpy_random.child_words(self._root, paths, key)
 
     def _streams(self, paths: range):
         """The paths' numpy streams ``Generator(PCG64(self._seed(p)))``: compiled, their PCG64
@@ -193,7 +189,7 @@ class BrownianPaths:
             for k, stream in enumerate(streams):
                 stream.standard_normal(out=z[k])
             return
-        _numpy_random.standard_normals(streams, z)
+        _numpy_random.standard_normals(streams, z.reshape(len(z), -1))  # z is contiguous: a view
 
     def _area_states(self, paths: range, *key: int) -> np.ndarray:
         """xoshiro256++ states (paths, 4) for the areas, seeded from SeedSequence(…, path, 1, *key)."""

@@ -1,12 +1,12 @@
-"""The compiled port of numpy's SeedSequence, PCG64 and standard_normal (srkmk._numpy_random)
-against numpy itself, bit for bit: the Brownian increments of every published number come
-from these streams."""
+"""The port of numpy's SeedSequence (vectorised over paths), PCG64 and standard_normal
+(compiled) in srkmk._numpy_random against numpy itself, bit for bit: the Brownian increments
+of every published number come from these streams."""
 import numpy as np
 import pytest
 
 from srkmk import _jit, _numpy_random as R
 
-pytestmark = pytest.mark.skipif(not _jit.AVAILABLE, reason="the port is compiled only with numba")
+compiled = pytest.mark.skipif(not _jit.AVAILABLE, reason="PCG64 and the normals are compiled only with numba")
 
 ROOTS = {
     "int": np.random.SeedSequence(0),
@@ -24,29 +24,28 @@ def numpy_words(root, paths, suffix=(), pool_size=R.POOL_SIZE):
                                             pool_size=pool_size).generate_state(4, np.uint64) for p in paths])
 
 
-def compiled_words(root, paths, suffix=(), pool_size=R.POOL_SIZE):
-    return R.child_states(R.entropy_words(root, pool_size), pool_size, paths.start,
-                          np.array(suffix, dtype=np.uint64), np.empty((len(paths), 4), np.uint64))
+def ported_words(root, paths, suffix=(), pool_size=R.POOL_SIZE):
+    return R.child_words(root, paths, suffix, pool_size=pool_size)
 
 
 @pytest.mark.parametrize("name", ROOTS)
 @pytest.mark.parametrize("suffix", [(), (1,), (1, 4), (2**33,)])
-@pytest.mark.parametrize("paths", [range(0, 5), range(2**32 - 2, 2**32 + 2)])  # one word, then two
+@pytest.mark.parametrize("paths", [range(0, 5), range(2**32 - 2, 2**32 + 2)])  # one word, two, and both
 def test_seed_sequence_children_equal_numpy(name, suffix, paths):
     root = ROOTS[name]
-    assert np.array_equal(compiled_words(root, paths, suffix), numpy_words(root, paths, suffix))
+    assert np.array_equal(ported_words(root, paths, suffix), numpy_words(root, paths, suffix))
 
 
 def test_seed_sequence_pool_size_is_honoured():
     root = np.random.SeedSequence(77)
     paths = range(3)
-    eight = compiled_words(root, paths, pool_size=8)
+    eight = ported_words(root, paths, pool_size=8)
     assert np.array_equal(eight, numpy_words(root, paths, pool_size=8))
-    assert not np.array_equal(eight, compiled_words(root, paths))  # the check can fail
+    assert not np.array_equal(eight, ported_words(root, paths))  # the check can fail
 
 
 def compiled_states(root, paths):
-    return R.pcg64_states(compiled_words(root, paths), np.empty((4, len(paths)), np.uint64))
+    return R.pcg64_states(ported_words(root, paths), np.empty((4, len(paths)), np.uint64))
 
 
 def numpy_generators(root, paths):
@@ -58,6 +57,7 @@ def state_ints(states, k):
     return int(states[0, k]) << 64 | int(states[1, k]), int(states[2, k]) << 64 | int(states[3, k])
 
 
+@compiled
 @pytest.mark.parametrize("name", ROOTS)
 def test_pcg64_seeding_equals_numpy(name):
     paths = range(10, 20)
@@ -67,6 +67,7 @@ def test_pcg64_seeding_equals_numpy(name):
         assert state_ints(states, k) == (s["state"], s["inc"])
 
 
+@compiled
 @pytest.mark.parametrize("n_paths, shape", [(1, (45,)), (7, (33, 2, 1)), (65, (16, 2, 3)), (130, (20000, 2, 1))])
 def test_standard_normals_equal_numpy_over_blocks(n_paths, shape):
     """Two blocks in a row, for partial lanes, a tile width that does not divide the row, and
@@ -77,7 +78,7 @@ def test_standard_normals_equal_numpy_over_blocks(n_paths, shape):
     generators = numpy_generators(root, paths)
     out = np.empty((n_paths,) + shape)
     for _ in range(2):
-        R.standard_normals(states, out)
+        R.standard_normals(states, out.reshape(n_paths, -1))
         expected = np.stack([g.standard_normal(shape) for g in generators])
         assert np.array_equal(out, expected)
     for k, g in enumerate(generators):  # the same number of draws consumed
@@ -87,6 +88,7 @@ def test_standard_normals_equal_numpy_over_blocks(n_paths, shape):
         assert tail.sum() > 100, tail.sum()
 
 
+@compiled
 def test_standard_normals_check_can_fail():
     """A stream one draw ahead gives other numbers (the comparisons above are not vacuous)."""
     root = np.random.SeedSequence(1)
