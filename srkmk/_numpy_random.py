@@ -1,26 +1,24 @@
-"""numpy's SeedSequence, PCG64 and ``standard_normal``, compiled, bit for bit.
+"""numpy's SeedSequence, PCG64 and ``standard_normal``, ported bit for bit.
 
 :class:`srkmk.BrownianPaths` gives every path its own numpy stream,
 ``Generator(PCG64(SeedSequence(entropy, spawn_key=(..., p))))``, so that a path's numbers do
 not depend on the chunking. Made one path at a time by numpy, these streams cost about 15 µs
 each to create and 11 ns per normal to fill, while holding the GIL for the per-path calls:
-for one noise that is about a sixth of a gSRK1.5 step, and the part that did not scale on
-two workers. The kernels here make the same numbers without Python and without the GIL:
+for one noise that was about a sixth of a gSRK1.5 step, and the part that did not scale on
+two workers. The same numbers come here from one call per chunk and block:
 
 * ``SeedSequence``: O'Neill's ``seed_seq_fe`` hash as numpy implements it
   (``numpy/random/bit_generator.pyx``: ``hashmix``, ``mix``, ``mix_entropy`` and
-  ``generate_state``), on 32-bit words.
-* ``PCG64``: the 128-bit LCG with the XSL-RR output (O'Neill, "PCG: a family of simple fast
-  space-efficient statistically good algorithms for random number generation", 2014),
-  seeded as numpy's ``pcg64_set_seed``; 128-bit products from 32-bit halves.
-* ``standard_normal``: numpy's 256-layer ziggurat (``random_standard_normal`` in
-  ``numpy/random/src/distributions/distributions.c``) with numpy's own tables, which numba
-  ships for its implementation of numpy's Generator.
+  ``generate_state``), in numpy on uint32 arrays, vectorised over paths.
+* ``PCG64``, compiled: the 128-bit LCG with the XSL-RR output (O'Neill, "PCG: a family of
+  simple fast space-efficient statistically good algorithms for random number generation",
+  2014), seeded as numpy's ``pcg64_set_seed``; 128-bit products from 32-bit halves.
+* ``standard_normal``, compiled, in lanes of paths and without the GIL: numpy's 256-layer
+  ziggurat (``random_standard_normal`` in ``numpy/random/src/distributions/distributions.c``)
+  with numpy's own tables, which numba ships for its implementation of numpy's Generator.
 
 Without numba, :class:`srkmk.BrownianPaths` uses numpy's Generators themselves. Tests check
-these kernels against numpy, bit for bit, including the ziggurat's rare branches.
-
-Words are held in uint64 and masked to 32 bits where numpy's arithmetic is on uint32.
+all of it against numpy, bit for bit, the ziggurat's rare branches included.
 """
 from __future__ import annotations
 
@@ -204,7 +202,7 @@ def _normal_after(r, hi, lo, inc_hi, inc_lo):
         idx = np.int64(r & _BYTE)
         rabs = (r >> _U9) & _MASK52
         x, _ = _first_test(r)
-        if idx == 0:  # the tail beyond r (Marsaglia 1964)
+        if idx == 0:  # the tail beyond ziggurat_nor_r (Marsaglia 1964)
             while True:
                 u, hi, lo = _next_double(hi, lo, inc_hi, inc_lo)
                 v, hi, lo = _next_double(hi, lo, inc_hi, inc_lo)

@@ -49,8 +49,8 @@ def _tables():
 X, K, F = _tables()
 UNIT = 2.0**-53
 #: The bits of 2^52: set over a 52-bit integer a, they make the double 2^52 + a exactly. Lane loops
-#: convert integers to doubles so, since AVX2 has no conversion of 64-bit integers (with it, they
-#: would not vectorise).
+#: convert integers to doubles this way: AVX2 has no instruction for 64-bit integers, and a loop
+#: with a conversion would not vectorise.
 EXPONENT_52 = np.uint64(0x4330000000000000)
 
 
