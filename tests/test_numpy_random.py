@@ -30,7 +30,7 @@ def ported_words(root, paths, suffix=(), pool_size=R.POOL_SIZE):
 
 @pytest.mark.parametrize("name", ROOTS)
 @pytest.mark.parametrize("suffix", [(), (1,), (1, 4), (2**33,)])
-@pytest.mark.parametrize("paths", [range(0, 5), range(2**32 - 2, 2**32 + 2)])  # one word, two, and both
+@pytest.mark.parametrize("paths", [range(0, 5), range(2**32 - 2, 2**32 + 2)])  # indices of one word; of one and two
 def test_seed_sequence_children_equal_numpy(name, suffix, paths):
     root = ROOTS[name]
     assert np.array_equal(ported_words(root, paths, suffix), numpy_words(root, paths, suffix))
