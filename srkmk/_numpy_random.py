@@ -198,10 +198,12 @@ def _first_test(r):
 @helper
 def _normal_after(r, hi, lo, inc_hi, inc_lo):
     """The normal of a draw r that failed the first test, drawing more: (x, hi, lo)."""
-    while True:
+    while True:  # numpy's loop, from its first test on r (known to fail on the first pass)
+        x, accepted = _first_test(r)
+        if accepted:
+            return x, hi, lo
         idx = np.int64(r & _BYTE)
         rabs = (r >> _U9) & _MASK52
-        x, _ = _first_test(r)
         if idx == 0:  # the tail beyond ziggurat_nor_r (Marsaglia 1964)
             while True:
                 u, hi, lo = _next_double(hi, lo, inc_hi, inc_lo)
@@ -213,9 +215,6 @@ def _normal_after(r, hi, lo, inc_hi, inc_lo):
         if (_FI[idx - 1] - _FI[idx]) * u + _FI[idx] < math.exp(-0.5 * x * x):
             return x, hi, lo
         r, hi, lo = next_uint64(hi, lo, inc_hi, inc_lo)
-        x, accepted = _first_test(r)
-        if accepted:
-            return x, hi, lo
 
 
 _LANES, _TILE = 64, 32
@@ -233,7 +232,7 @@ def standard_normals(states, out):
     P, N = out.shape
     hi, lo = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64)
     inc_hi, inc_lo = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64)
-    draw, signed_bits, layer = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64), np.empty(_LANES, np.int64)
+    draw, signed_bits = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64)
     signed_2p52 = signed_bits.view(np.float64)  # ±(2^52 + rabs)
     accepted = np.empty(_LANES, np.bool_)
     tile = np.empty(_TILE * _LANES)
@@ -248,11 +247,11 @@ def standard_normals(states, out):
                 all_accepted = True
                 for p in range(valid):
                     r, hi[p], lo[p] = next_uint64(hi[p], lo[p], inc_hi[p], inc_lo[p])
-                    draw[p], layer[p] = r, np.int64(r & _BYTE)
+                    draw[p] = r
                     signed_bits[p] = ((r >> _U9) & _MASK52) | EXPONENT_52 \
                         | (((r >> _U8) & _U1) << _U63)
                 for p in range(valid):
-                    i = layer[p]
+                    i = np.int64(draw[p] & _BYTE)
                     rabs = abs(signed_2p52[p]) - 4503599627370496.0
                     x = rabs * _WI[i]
                     tile[jj * _LANES + p] = -x if signed_2p52[p] < 0.0 else x
