@@ -48,13 +48,12 @@ _SINC, _B, _C, _C1 = 0, 1, 4, 7
 _X0 = np.array([_SWITCH[name] for name in COEFFICIENTS])
 _rows = [truncated(SERIES[name], _SWITCH[name]) for name in COEFFICIENTS]
 _NTERMS = np.array([len(row) for row in _rows])
-# Shorter Taylor polynomials suffice for smaller x: _NTERMS_TIER[k, t] terms reach unit
-# roundoff on [0, _TIERS[t]] (SRKMK stages mostly have θ² well below 1).
-_TIERS = np.array([1e-3, 1e-2, 0.1, 0.5])
-_NTERMS_TIER = np.array([[len(truncated(SERIES[name], min(t, _SWITCH[name]))) for t in _TIERS]
-                         for name in COEFFICIENTS])
-FAST_X = float(_TIERS[1])
-_FAST_TERMS = int(_NTERMS_TIER[:, 1].max())  # terms that reach unit roundoff on [0, FAST_X] for every coefficient
+# One shorter Taylor polynomial, _FAST_TERMS terms for every coefficient, reaches unit roundoff on
+# [0, FAST_X]; the lane kernels evaluate it on every path, branch-free, and take the exact path
+# on the rest. On the vehicle, θ² of the stages exceeds FAST_X = 0.5 on 0.3% of them at Δ = 2^-7
+# and on none at 2^-10 (where 36% exceed 1e-2 and the largest is 0.24).
+FAST_X = 0.5
+_FAST_TERMS = max(len(truncated(SERIES[name], min(FAST_X, _SWITCH[name]))) for name in COEFFICIENTS)
 _TAYLOR = np.zeros((len(_rows), max(_NTERMS)))
 for _i, _row in enumerate(_rows):
     _TAYLOR[_i, : len(_row)] = _row
@@ -162,16 +161,11 @@ def _taylor(k, n, x):
 
 
 @_helper
-def _coef_tiered(k, x):
+def _coef_exact(k, x):
+    # the Taylor polynomial that reaches unit roundoff up to the switch point, the closed form beyond
     if x > _X0[k]:
         return _closed(k, x)
-    # Horner on as many Taylor terms as the smallest tier containing x needs.
-    n = _NTERMS[k]
-    for t in range(_TIERS.shape[0]):
-        if x <= _TIERS[t]:
-            n = _NTERMS_TIER[k, t]
-            break
-    return _taylor(k, n, x)
+    return _taylor(k, _NTERMS[k], x)
 
 
 @_inline
@@ -183,14 +177,14 @@ def fast_coef(k, x):
 
 @_inline
 def slow_coef(k, x):
-    """Coefficient k at any x ≥ 0 (the tiered Taylor polynomials and the closed forms)."""
-    return _coef_tiered(np.int64(k), x)  # one compiled slow path for every k, not one per literal k
+    """Coefficient k at any x ≥ 0 (the full Taylor polynomials and the closed forms)."""
+    return _coef_exact(np.int64(k), x)  # one compiled slow path for every k, not one per literal k
 
 
 @_inline
 def _coef(k, x):
-    """Coefficient k at x = θ² ≥ 0. SRKMK stages mostly have x ≤ FAST_X = 1e-2, where a fixed
-    number of Taylor terms, unrolled, reaches unit roundoff; larger x take the tiered path."""
+    """Coefficient k at x = θ² ≥ 0. SRKMK stages mostly have x ≤ FAST_X = 0.5, where a fixed
+    number of Taylor terms, unrolled, reaches unit roundoff; larger x take the exact path."""
     if x <= FAST_X:
         return fast_coef(k, x)
     return slow_coef(k, x)

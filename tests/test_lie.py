@@ -156,6 +156,19 @@ def test_coefficients_accurate_and_continuous_across_switch(k, name):
     np.testing.assert_array_equal(_coefficient(k, xs), [_coefficient(k, x)[0] for x in xs])
 
 
+@pytest.mark.parametrize("k,name", COEFFS)
+def test_fast_polynomial_rounds_correctly_up_to_fast_x(k, name):
+    # the one polynomial the lane kernels evaluate on every path with θ² ≤ FAST_X: within an ulp
+    # or two of the exact value there (its rounding is Horner's), and continuous into the exact path
+    base = name.rstrip("'")
+    ref = _derivative_coeffs(_SERIES[base], len(name) - len(base))
+    x = np.concatenate([np.linspace(0.0, _kernels.FAST_X, 401), np.geomspace(1e-8, _kernels.FAST_X, 101)])
+    exact = np.array([_reference(ref, v) for v in x])
+    assert np.all(np.abs(_coefficient(k, x) - exact) <= 2 * np.spacing(np.abs(exact)))
+    below, above = _coefficient(k, _kernels.FAST_X)[0], _coefficient(k, np.nextafter(_kernels.FAST_X, 1))[0]
+    assert abs(below - above) <= 2 * np.spacing(abs(above))
+
+
 def test_c1_closed_form_taylor_values():
     c1 = [_coefficient(_kernels.COEFFICIENTS.index(name), 0.0)[0] for name in ("c1", "c1'", "c1''")]
     assert c1[0] == pytest.approx(1 / 12, rel=1e-15)
