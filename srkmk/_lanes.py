@@ -381,31 +381,44 @@ def _tr_dexp(omega, v, out, fl, lw):
 # --- affine maps f_k(y) = L_k y + c_k (srkmk.AffineMaps.params) -----------------------------------
 
 @helper
-def _affine_linear(k, y, params, out):
-    # (L_k y)_i over the nonzeros of row i, left to right from 0 (as srkmk.AffineMaps._linear)
-    indptr, cols, values = params[0], params[1], params[2]
+def _affine(k, y, params, out, with_c):
+    # (L_k y)_i (+ c_ki) over the nonzeros of row i, summed left to right from 0.0 as
+    # srkmk.AffineMaps does, in as few passes over the lane as the row has nonzeros: the first
+    # starts the sum, the last adds c. (Without c it adds 0.0, which changes no bit: a sum begun
+    # at +0.0 is never −0.0.)
+    indptr, cols, values, c = params
     for i in range(out.shape[0] // LANES):
-        row = k * params[3].shape[1] + i
-        for l in range(LANES):
-            out[i * LANES + l] = 0.0
-        for n in range(indptr[row], indptr[row + 1]):
-            value, col = values[n], cols[n]
+        row = k * c.shape[1] + i
+        first, last = indptr[row], indptr[row + 1] - 1
+        ci = c[k, i] if with_c else 0.0
+        if last < first:
             for l in range(LANES):
-                out[i * LANES + l] += value * y[col * LANES + l]
+                out[i * LANES + l] = 0.0 + ci
+            continue
+        v, col = values[first], cols[first]
+        if first == last:
+            for l in range(LANES):
+                out[i * LANES + l] = (0.0 + v * y[col * LANES + l]) + ci
+            continue
+        for l in range(LANES):
+            out[i * LANES + l] = 0.0 + v * y[col * LANES + l]
+        for n in range(first + 1, last):
+            v, col = values[n], cols[n]
+            for l in range(LANES):
+                out[i * LANES + l] += v * y[col * LANES + l]
+        v, col = values[last], cols[last]
+        for l in range(LANES):
+            out[i * LANES + l] = (out[i * LANES + l] + v * y[col * LANES + l]) + ci
 
 
 @helper
 def _affine_maps(k, y, params, out):
-    _affine_linear(k, y, params, out)
-    c = params[3]
-    for i in range(out.shape[0] // LANES):
-        for l in range(LANES):
-            out[i * LANES + l] += c[k, i]
+    _affine(k, y, params, out, True)
 
 
 @helper
 def _affine_jvp(k, y, dy, params, out):
-    _affine_linear(k, dy, params, out)
+    _affine(k, dy, params, out, False)
 
 
 @lru_cache(maxsize=None)
