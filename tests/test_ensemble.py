@@ -124,12 +124,13 @@ def test_dask_expectation_equals_the_exact_mean_of_the_final_states(problem, cli
 
 def test_a_killed_worker_is_retried_and_the_result_is_unchanged(problem, client):
     sde, y0, _, _, _ = problem
-    path = sk.BrownianPaths(4000, 1, 1.0, 2**8, seed=12)
-    runs = [(sk.Solver("SRIW1"), 2**8)]
+    # enough work (about 2 s on two workers) that the kill lands while chunks are in flight
+    path = sk.BrownianPaths(20_000, 1, 1.0, 2**10, seed=12)
+    runs = [(sk.Solver("SRIW1"), 2**10)]
     serial = sk.simulate(sde, y0, runs, path, workers=2)
     out = {}
     thread = threading.Thread(target=lambda: out.update(r=sk.simulate(sde, y0, runs, path, executor=client,
-                                                                        chunk_paths=100)))
+                                                                        chunk_paths=500)))
     thread.start()
     deadline = time.time() + 60
     while time.time() < deadline and not any(client.processing().values()):
@@ -137,10 +138,21 @@ def test_a_killed_worker_is_retried_and_the_result_is_unchanged(problem, client)
     time.sleep(0.3)
     victim = next(iter(client.run(os.getpid).items()))[1]
     os.kill(victim, signal.SIGKILL)
+    assert thread.is_alive()  # the run was not over when its worker died
     thread.join(timeout=300)
     assert not thread.is_alive()
     assert _same(out["r"], serial)
-    assert victim not in client.run(os.getpid).values()  # a new worker process took its place
+    # a new worker process takes its place, once the scheduler has noticed the death
+    deadline = time.time() + 60
+    while True:
+        try:
+            pids = set(client.run(os.getpid).values())
+        except OSError:  # the scheduler still lists the dead worker (CommClosedError)
+            pids = {victim}
+        if (victim not in pids and len(pids) == 2) or time.time() > deadline:
+            break
+        time.sleep(0.2)
+    assert victim not in pids and len(pids) == 2
 
 
 def _failing_map(y):
