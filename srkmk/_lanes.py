@@ -52,6 +52,12 @@ assert FAST_X < 1.0  # singular() needs θ² > 1, so only lanes on the exact pat
 
 # --- lane helpers -----------------------------------------------------------------------------------
 
+# Rows of the two 3-vectors of a lane of six (ω, u or π, p), and the two ways of _affine: numpy
+# scalars, not Python constants, for which numba would compile a helper once per value.
+_FIRST, _SECOND = np.int64(0), np.int64(3)
+_WITH_C, _WITHOUT_C = np.bool_(True), np.bool_(False)
+
+
 @helper
 def _get3(a, row, l):
     return (a[row * LANES + l], a[(row + 1) * LANES + l], a[(row + 2) * LANES + l])
@@ -67,7 +73,7 @@ def _squares(omega, x):
     """x = ω·ω per path of the lane; whether some path has x > FAST_X (the exact path)."""
     slow = False
     for l in range(LANES):
-        x[l] = dot3(_get3(omega, 0, l), _get3(omega, 0, l))
+        x[l] = dot3(_get3(omega, _FIRST, l), _get3(omega, _FIRST, l))
         slow |= x[l] > FAST_X
     return slow
 
@@ -124,21 +130,21 @@ def _co(kind, order, co, l):
 @helper
 def _pair(a, l, six):
     # an so(3) element as (ω, 0), an se(3) element as (ω, u)
-    return _get3(a, 0, l), (_get3(a, 3, l) if six else ZERO3)
+    return _get3(a, _FIRST, l), (_get3(a, _SECOND, l) if six else ZERO3)
 
 
 @helper
 def _put_pair(a, l, six, w, u):
-    _put3(a, 0, l, w)
+    _put3(a, _FIRST, l, w)
     if six:
-        _put3(a, 3, l, u)
+        _put3(a, _SECOND, l, u)
 
 
 @helper
 def _outside(omega, fl):
     # the dexp⁻¹ series converges for |ω| < π (_kernels.outside_radius)
     for l in range(LANES):
-        w = _get3(omega, 0, l)
+        w = _get3(omega, _FIRST, l)
         fl[l] |= OUTSIDE * (math.sqrt(dot3(w, w)) >= math.pi)
 
 
@@ -242,7 +248,8 @@ def _so3_act(omega, y0, out, fl, lw):
     k = y0.shape[0] // (3 * LANES)
     for j in range(k):
         for l in range(LANES):
-            r = _rotate(sinc[l], b[l], _get3(omega, 0, l), (y0[j * LANES + l], y0[(k + j) * LANES + l], y0[(2 * k + j) * LANES + l]))
+            column = (y0[j * LANES + l], y0[(k + j) * LANES + l], y0[(2 * k + j) * LANES + l])
+            r = _rotate(sinc[l], b[l], _get3(omega, _FIRST, l), column)
             out[j * LANES + l], out[(k + j) * LANES + l], out[(2 * k + j) * LANES + l] = r[0], r[1], r[2]
 
 
@@ -252,7 +259,7 @@ def _so3_gen(v, y, out):
     k = y.shape[0] // (3 * LANES)
     for j in range(k):
         for l in range(LANES):
-            r = cross3(_get3(v, 0, l), (y[j * LANES + l], y[(k + j) * LANES + l], y[(2 * k + j) * LANES + l]))
+            r = cross3(_get3(v, _FIRST, l), (y[j * LANES + l], y[(k + j) * LANES + l], y[(2 * k + j) * LANES + l]))
             out[j * LANES + l], out[(k + j) * LANES + l], out[(2 * k + j) * LANES + l] = r[0], r[1], r[2]
 
 
@@ -296,18 +303,18 @@ def _se3_act(omega, y0, out, fl, lw):
     _coefs(np.int64(_B), x, b, slow)
     _coefs(np.int64(_C), x, c, slow)
     for l in range(LANES):
-        pi, p = _se3_dual_act(sinc[l], b[l], c[l], _get3(omega, 0, l), _get3(omega, 3, l), _get3(y0, 0, l),
-                             _get3(y0, 3, l))
-        _put3(out, 0, l, pi)
-        _put3(out, 3, l, p)
+        pi, p = _se3_dual_act(sinc[l], b[l], c[l], _get3(omega, _FIRST, l), _get3(omega, _SECOND, l),
+                             _get3(y0, _FIRST, l), _get3(y0, _SECOND, l))
+        _put3(out, _FIRST, l, pi)
+        _put3(out, _SECOND, l, p)
 
 
 @helper
 def _se3_gen(v, y, out):
     for l in range(LANES):
-        pi, p = _se3_generator(_get3(v, 0, l), _get3(v, 3, l), _get3(y, 0, l), _get3(y, 3, l))
-        _put3(out, 0, l, pi)
-        _put3(out, 3, l, p)
+        pi, p = _se3_generator(_get3(v, _FIRST, l), _get3(v, _SECOND, l), _get3(y, _FIRST, l), _get3(y, _SECOND, l))
+        _put3(out, _FIRST, l, pi)
+        _put3(out, _SECOND, l, p)
 
 
 @helper
@@ -413,12 +420,12 @@ def _affine(k, y, params, out, with_c):
 
 @helper
 def _affine_maps(k, y, params, out):
-    _affine(k, y, params, out, True)
+    _affine(k, y, params, out, _WITH_C)
 
 
 @helper
 def _affine_jvp(k, y, dy, params, out):
-    _affine(k, dy, params, out, False)
+    _affine(k, dy, params, out, _WITHOUT_C)
 
 
 @lru_cache(maxsize=None)
