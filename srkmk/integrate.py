@@ -90,9 +90,13 @@ def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_path
     return task
 
 
-def block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, budget: int = 2**23) -> int:
+def block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, budget: int = 2**20) -> int:
     """Fine steps per block: a multiple of ``coarsest_factor`` that divides ``fine_steps``,
-    at most about ``budget`` doubles of increments per block (but at least one coarse step)."""
+    at most about ``budget`` doubles of increments per block (but at least one coarse step).
+
+    The default, 8 MB of increments, keeps a block in the caches between drawing it and the
+    kernel reading it: against 64 MB, 1000 AUV paths × 2^10 ran 7-12% faster (gEM, gSRK1.5, the
+    ambient SRIW1; S² with m = 3 too) on a 2-core AMD EPYC. Blocks never change a result."""
     coarse_steps = fine_steps // coarsest_factor
     target = max(coarsest_factor, min(4096, budget // max(doubles_per_step, 1)))
     best = 1

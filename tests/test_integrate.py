@@ -202,6 +202,32 @@ def test_results_do_not_depend_on_chunking():
         assert np.array_equal(x, y)
 
 
+@pytest.mark.parametrize("n_noise, budget", [(1, 2**13), (3, 2**15)])
+def test_results_do_not_depend_on_the_block_size(monkeypatch, n_noise, budget):
+    # the increments are drawn and aggregated block by block in time; any block budget gives
+    # the same bits, for several grids at once and with Lévy areas (m = 3)
+    from srkmk import integrate
+
+    if n_noise == 1:
+        sde, y0 = sk.auv_sde(), sk.auv_initial_value()
+        runs = [(Solver("SRIW1"), 64), (Solver("SRI2"), 16), (Solver("SRIW1", form="ambient"), 4)]
+    else:
+        sde, y0 = sk.sphere_sde(1.0, 0.8), np.array([0.0, 0.0, 1.0])
+        runs = [(Solver("SRI2"), 64), (Solver("SRI2"), 8)]
+    path = BrownianPaths(70, n_noise, 1.0, 64, seed=3)
+    results, blocks = [], []
+    original = integrate.block_steps
+    for doubles in (2**23, budget, 1):
+        monkeypatch.setattr(integrate, "block_steps", lambda *a, doubles=doubles: original(*a, budget=doubles))
+        blocks.append(integrate.plan_task(sde, y0, runs, path).block)
+        results.append(simulate(sde, y0, runs, path))
+    coarsest = 64 // min(steps for _, steps in runs)  # the smallest block: one coarse step
+    assert blocks[0] == 64 > blocks[1] > blocks[2] == coarsest, blocks
+    for other in results[1:]:
+        for x, y in zip(results[0], other):
+            assert np.array_equal(x, y)
+
+
 def test_solve_matches_simulate():
     sde = ManifoldSDE(translation(3), _rn_f0, [_rn_f1], f_jvp=[_rn_f1_jvp])
     y0 = np.array([0.3, -0.8, 1.1])
