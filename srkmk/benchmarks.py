@@ -12,7 +12,8 @@ repeats, measured in one process so that ratios are meaningful on a noisy machin
 * **Flops**: per path-step of each kernel, counted as it executes (:mod:`srkmk._flops`), and the
   GFLOP/s the kernel alone reaches next to the core's scalar and AVX2 peaks (:func:`core_peaks`).
 * **Two workers**: gSRK1.5 on both cores against one: the median and spread of interleaved
-  paired runs.
+  paired runs, next to the same for a trivially parallel loop (:func:`_spin`), the most two
+  threads gain on these cores.
 * **Linearity**: the cost per path-step at 128, 1024 and 10240 paths (whole lanes), the fixed cost
   per step (the intercept), and the cost of one path, which a partial lane pads to a whole one.
 * **Several noises**: gSRK1 on S² (m = 3) with Mrongowius–Rößler areas, and the share of the
@@ -34,12 +35,14 @@ import resource
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import tracemalloc
 
 import numpy as np
 
 from . import _flops, baselines
+from ._jit import jit
 from ._lanes import LANES
 from .actions import isospectral, left_multiplication
 from .brownian import BrownianPaths
@@ -221,19 +224,49 @@ def throughput(n_paths: int, level: int, repeats: int) -> dict:
     return rows
 
 
+@jit
+def _spin(a, rounds):
+    """A loop with nothing to share and no memory traffic (a stays in L1): what two threads can
+    gain on these cores at best, measured next to srkmk's two workers."""
+    for _ in range(rounds):
+        for i in range(a.shape[0]):
+            a[i] = a[i] * 0.999999 + 1e-7
+    return a[0]
+
+
+def _spin_seconds(threads: int, rounds: int) -> float:
+    """Wall time of ``rounds`` rounds of :func:`_spin` shared out over ``threads`` threads."""
+    work = [threading.Thread(target=_spin, args=(np.ones(512), rounds // threads)) for _ in range(threads)]
+    start = time.perf_counter()
+    for thread in work:
+        thread.start()
+    for thread in work:
+        thread.join()
+    return time.perf_counter() - start
+
+
 def two_workers(n_paths: int, level: int, repeats: int) -> None:
-    """gSRK1.5 on one worker and on two, in interleaved pairs (this machine's cores are noisy)."""
+    """gSRK1.5 on one worker and on two, in interleaved pairs (this machine's cores are noisy),
+    next to the same pairs of a trivially parallel loop (the machine's own ceiling)."""
     sde, y0 = auv_sde(), auv_initial_value()
     path = BrownianPaths(n_paths, 1, 1.0, 2**level, seed=1)
     runs = [(SRKMK["gSRK1.5"], 2**level)]
     simulate(sde, y0, runs, path, workers=2)  # compile outside the timing
-    pairs = np.array([(_best(lambda: simulate(sde, y0, runs, path, workers=1), 1),
-                       _best(lambda: simulate(sde, y0, runs, path, workers=2), 1)) for _ in range(2 * repeats)])
+    rounds = 4 * n_paths * 2**level  # about as long as the solve on one core (0.05 µs a round)
+    _spin_seconds(1, 2)
+    pairs, spin = [], []
+    for _ in range(2 * repeats):
+        pairs.append((_best(lambda: simulate(sde, y0, runs, path, workers=1), 1),
+                      _best(lambda: simulate(sde, y0, runs, path, workers=2), 1)))
+        spin.append(_spin_seconds(1, rounds) / _spin_seconds(2, rounds))
+    pairs, spin = np.array(pairs), np.array(spin)
     speedup = pairs[:, 0] / pairs[:, 1]
     one, two = np.median(pairs, axis=0)
     steps = n_paths * 2**level
     print(f"  gSRK1.5 1 worker {steps / one / 1e6:.2f}, 2 workers {steps / two / 1e6:.2f} (medians): speed-up of "
           f"{len(pairs)} interleaved pairs median {np.median(speedup):.2f}, spread {speedup.min():.2f}-{speedup.max():.2f}")
+    print(f"  a trivially parallel loop (L1 only, nothing shared), the same pairs: median {np.median(spin):.2f}, "
+          f"spread {spin.min():.2f}-{spin.max():.2f}")
 
 
 def linearity(level: int, repeats: int) -> None:
