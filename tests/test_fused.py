@@ -241,6 +241,17 @@ def _kernel_call(sde, solver, Y, dW, I10):
     return Y, bad, status
 
 
+@pytest.mark.parametrize("sizes", [(True, 6, 6, 1, 4), (False, 3, 3, 3, 3), (True, 6, 16, 2, 1, 4)])
+def test_every_lane_of_the_workspace_starts_on_a_cache_line(sizes):
+    vectors, stages = workspace(*sizes)
+    lanes = list(vectors) + list(stages[:-1]) + list(stages[-1])
+    for a in lanes:
+        assert a.flags.c_contiguous and a.flags.writeable and not a.any()
+        rows = a.reshape(-1, a.shape[-1])
+        assert all(row.ctypes.data % 64 == 0 for row in rows)  # every row of a stage array too
+    assert {a.dtype for a in stages[-1][:3]} == {np.dtype(np.int64)}
+
+
 def test_a_lane_flags_only_its_path_outside_the_series_radius():
     P = LANES + 5
     rng = np.random.default_rng(4)
