@@ -746,7 +746,8 @@ def workspace(srkmk: bool, d: int, D: int, m: int, s: int, matrix_size: int = 1)
 def _aligned_zeros(shape, dtype=np.float64) -> np.ndarray:
     """Zeros whose data start on a 64-byte cache line (numpy aligns small arrays to 16 bytes only).
     The lane loops then load and store whole AVX2 vectors that never straddle two cache lines: the
-    AUV kernels ran 5-11% faster (interleaved, one process, 4 rounds; no bit moves)."""
+    AUV kernels ran 6-14% faster (medians of 5 rounds against numpy's zeros in one process; no bit
+    moves)."""
     dtype = np.dtype(dtype)
     size = int(np.prod(shape)) * dtype.itemsize
     raw = np.zeros(size + 64, dtype=np.uint8)

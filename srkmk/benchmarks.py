@@ -41,8 +41,7 @@ import tracemalloc
 
 import numpy as np
 
-from . import _flops, baselines
-from ._jit import jit
+from . import _flops, _jit, baselines
 from ._lanes import LANES
 from .actions import isospectral, left_multiplication
 from .brownian import BrownianPaths
@@ -224,7 +223,7 @@ def throughput(n_paths: int, level: int, repeats: int) -> dict:
     return rows
 
 
-@jit
+@_jit.jit
 def _spin(a, rounds):
     """A loop with nothing to share and no memory traffic (a stays in L1): what two threads can
     gain on these cores at best, measured next to srkmk's two workers."""
@@ -258,15 +257,17 @@ def two_workers(n_paths: int, level: int, repeats: int) -> None:
     for _ in range(2 * repeats):
         pairs.append((_best(lambda: simulate(sde, y0, runs, path, workers=1), 1),
                       _best(lambda: simulate(sde, y0, runs, path, workers=2), 1)))
-        spin.append(_spin_seconds(1, rounds) / _spin_seconds(2, rounds))
+        if _jit.AVAILABLE:  # as Python, the loop would take hours
+            spin.append(_spin_seconds(1, rounds) / _spin_seconds(2, rounds))
     pairs, spin = np.array(pairs), np.array(spin)
     speedup = pairs[:, 0] / pairs[:, 1]
     one, two = np.median(pairs, axis=0)
     steps = n_paths * 2**level
     print(f"  gSRK1.5 1 worker {steps / one / 1e6:.2f}, 2 workers {steps / two / 1e6:.2f} (medians): speed-up of "
           f"{len(pairs)} interleaved pairs median {np.median(speedup):.2f}, spread {speedup.min():.2f}-{speedup.max():.2f}")
-    print(f"  a trivially parallel loop (L1 only, nothing shared), the same pairs: median {np.median(spin):.2f}, "
-          f"spread {spin.min():.2f}-{spin.max():.2f}")
+    if spin.size:
+        print(f"  a trivially parallel loop (L1 only, nothing shared), the same pairs: median {np.median(spin):.2f}, "
+              f"spread {spin.min():.2f}-{spin.max():.2f}")
 
 
 def linearity(level: int, repeats: int) -> None:

@@ -95,8 +95,9 @@ def block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, bu
     at most about ``budget`` doubles of increments per block (but at least one coarse step).
 
     The default, 8 MB of increments, keeps a block in the caches between drawing it and the
-    kernel reading it: against 64 MB, 1000 AUV paths × 2^10 ran 7-12% faster (gEM, gSRK1.5, the
-    ambient SRIW1; S² with m = 3 too) on a 2-core AMD EPYC. Blocks never change a result."""
+    kernel reading it: against 64 MB, 1000 AUV paths × 2^10 ran 9% faster with gEM and 7% with the
+    ambient SRIW1, the other schemes and S² 1-2% (medians of 6 rounds in one process, 2-core AMD
+    EPYC). Blocks never change a result."""
     coarse_steps = fine_steps // coarsest_factor
     target = max(coarsest_factor, min(4096, budget // max(doubles_per_step, 1)))
     best = 1
