@@ -61,6 +61,18 @@ def _refresh_cache() -> None:
 if AVAILABLE:
     _refresh_cache()
 
+    class _Helper(_numba.core.registry.CPUDispatcher):
+        """A dispatcher compiled without Python's entry point: calling it from Python would jump
+        to a null function pointer, so it refuses instead."""
+
+        def __call__(self, *args, **kwargs):
+            name = self.py_func.__qualname__
+            raise TypeError(f"{self.py_func.__module__}.{name} is a compiled helper, callable from "
+                            f"compiled code only; to call it from Python, use "
+                            f"srkmk._jit.python_callable({name})(...)")
+else:
+    _Helper = type(None)
+
 
 def jit(fn=None, *, cache: bool = True, refcount: bool = True):
     """Compile a kernel: ``nogil`` (threads run kernels in parallel) and cached on disk.
@@ -86,10 +98,24 @@ def helper(fn):
     with fused multiply-adds, different rounding) than the same kernel compiled in a process
     that compiled the helper. Uncached, every process compiles every kernel the same way, and
     results are bit-identical across processes, whatever their caches held.
+
+    Helpers are called from compiled code only, so they are compiled without the wrappers that
+    let Python call a function (numba's CPython and C wrappers): those took about a sixth of a
+    cold first solve. Called from Python, a helper raises TypeError; :func:`python_callable`
+    compiles it with them.
     """
     if not AVAILABLE:
         return fn
-    return _numba.njit(cache=False)(fn)
+    return _Helper(py_func=fn, locals={}, targetoptions={"nopython": True, "no_cpython_wrapper": True,
+                                                         "no_cfunc_wrapper": True})
+
+
+def python_callable(fn):
+    """A helper of :func:`helper` compiled again, with the wrappers a call from Python needs (for
+    tests of a helper alone). Plain functions and kernels are returned as they are."""
+    if not AVAILABLE or not isinstance(fn, _Helper):
+        return fn
+    return _numba.njit(cache=False)(fn.py_func)
 
 
 def inline(fn):

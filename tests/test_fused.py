@@ -20,7 +20,7 @@ from scipy.linalg import expm_frechet
 import srkmk as sk
 from srkmk import _jit
 from srkmk import _lanes_matrix as lm
-from srkmk._lanes import LANES, OUTSIDE, workspace
+from srkmk._lanes import LANES, OUTSIDE, _copy, workspace
 from srkmk.integrate import plan_task
 from srkmk.lie import _dexpinv_coefficients
 from srkmk.solver import _EMPTY3, _EMPTY4, Stepper
@@ -241,6 +241,18 @@ def _kernel_call(sde, solver, Y, dW, I10):
     return Y, bad, status
 
 
+def test_a_helper_called_from_python_raises_and_python_callable_compiles_it():
+    # helpers have no CPython entry point (srkmk._jit.helper): a call from Python must refuse,
+    # not jump to a null pointer
+    with pytest.raises(TypeError, match=r"srkmk\._lanes_matrix\._matmul is a compiled helper.*python_callable"):
+        lm._matmul(np.eye(2).ravel(), np.eye(2).ravel(), np.zeros(4), 2, 2, False)
+    a = np.arange(4.0 * LANES)
+    out = np.zeros(4 * LANES)
+    _jit.python_callable(_copy)(out, a)
+    assert np.array_equal(out, a)
+    assert _jit.python_callable(sk.solve) is sk.solve
+
+
 @pytest.mark.parametrize("sizes", [(True, 6, 6, 1, 4), (False, 3, 3, 3, 3), (True, 6, 16, 2, 1, 4)])
 def test_every_lane_of_the_workspace_starts_on_a_cache_line(sizes):
     vectors, stages = workspace(*sizes)
@@ -342,14 +354,14 @@ def test_lane_exponential_and_its_derivative_match_scipy_at_every_scale(n):
     H = rng.standard_normal((LANES, n, n))
     lw = _lane_scratch(n)
     E, L = np.zeros(n * n * LANES), np.zeros(n * n * LANES)
-    lm._expm_frechet(_to_lanes(X), _to_lanes(H), E, L, n, lw, lw[19])
+    _jit.python_callable(lm._expm_frechet)(_to_lanes(X), _to_lanes(H), E, L, n, lw, lw[19])
     assert lw[19].max() >= 7 and lw[19].min() == 0  # paths squared and paths not
     for p in range(LANES):
         want_E, want_L = expm_frechet(X[p], H[p])
         assert np.abs(_from_lanes(E, n)[p] - want_E).max() <= 1e-13 * np.abs(want_E).max()
         assert np.abs(_from_lanes(L, n)[p] - want_L).max() <= 1e-13 * np.abs(want_L).max()
     exp_alone = np.zeros_like(E)
-    lm._expm(_to_lanes(X), exp_alone, n, lw, lw[19])
+    _jit.python_callable(lm._expm)(_to_lanes(X), exp_alone, n, lw, lw[19])
     assert np.array_equal(exp_alone, E)  # one algorithm (scipy's batched expm is the less accurate
     # one here: 1.6e-13 against 3.4e-15 on the path of norm 26, against 40 digits of mpmath)
 
@@ -361,12 +373,12 @@ def test_lane_dexp_and_series_match_the_library(algebra):
     v, dv, h = (0.4 * rng.standard_normal((LANES, d)) for _ in range(3))
     lanes = [np.ascontiguousarray(a.T).ravel() for a in (v, dv, h)]
     lw, out, fl = _lane_scratch(n), np.zeros(d * LANES), np.zeros(LANES, dtype=np.int64)
-    lm._dexp(skew, lanes[0], lanes[2], out, lw, lw[19])
+    _jit.python_callable(lm._dexp)(skew, lanes[0], lanes[2], out, lw, lw[19])
     assert relerr(out.reshape(d, LANES).T, sk.dexp(algebra, v, h)) <= 1e-13
     coeffs = np.array(_dexpinv_coefficients(6))
-    lm._series(skew, coeffs, lanes[0], lanes[2], out, fl, lw)
+    _jit.python_callable(lm._series)(skew, coeffs, lanes[0], lanes[2], out, fl, lw)
     assert relerr(out.reshape(d, LANES).T, sk.dexpinv(algebra, v, h, q=6)) <= 1e-13
-    lm._series_derivative(skew, coeffs, lanes[0], lanes[1], lanes[2], out, fl, lw)
+    _jit.python_callable(lm._series_derivative)(skew, coeffs, lanes[0], lanes[1], lanes[2], out, fl, lw)
     assert relerr(out.reshape(d, LANES).T, sk.dexpinv_derivative(algebra, v, dv, h, q=6)) <= 1e-13
     assert not fl.any()
 
@@ -379,7 +391,7 @@ def test_matrix_lanes_flag_only_the_paths_outside_the_radius():
     v[9] = [np.pi, 0, 0, 0, 0, 0]  # on the radius: flagged (the series needs ‖·‖₂ < π)
     v[11] = [0.9 * np.pi, 0, 0, 0, 0, 0.9 * np.pi]  # ‖·‖_F > π but ‖·‖₂ = 0.9 π
     lw, fl = _lane_scratch(n), np.zeros(LANES, dtype=np.int64)
-    lm._outside(True, n, np.ascontiguousarray(v.T).ravel(), fl, lw)
+    _jit.python_callable(lm._outside)(True, n, np.ascontiguousarray(v.T).ravel(), fl, lw)
     assert np.flatnonzero(fl & OUTSIDE).tolist() == np.flatnonzero(son.norm(v) >= np.pi).tolist() == [5, 9]
 
 

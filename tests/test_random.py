@@ -6,7 +6,7 @@ Tolerances: 5 standard errors (seeds fixed), KS and chi-square p-values > 1e-3.
 import numpy as np
 from scipy import stats
 
-from srkmk import _random
+from srkmk import _jit, _random
 
 MASK = 2**64 - 1
 
@@ -32,10 +32,11 @@ def test_xoshiro_matches_reference():
     state = np.random.SeedSequence(7).generate_state(4, np.uint64)
     expected, final = xoshiro_reference(state, 1000)
     s = tuple(np.uint64(x) for x in state)
+    next_uint64 = _jit.python_callable(_random.next_uint64)
     got = []
     with np.errstate(over="ignore"):
         for _ in range(1000):
-            u, *s = _random.next_uint64(*s)
+            u, *s = next_uint64(*s)
             got.append(int(u) % 2**64)
             s = [np.uint64(int(x) % 2**64) for x in s]  # keep the Python-side state unsigned
     assert got == expected and [int(x) for x in s] == final
