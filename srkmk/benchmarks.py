@@ -272,15 +272,19 @@ def two_workers(n_paths: int, level: int, repeats: int) -> None:
 
 def linearity(level: int, repeats: int) -> None:
     sde, y0 = auv_sde(), auv_initial_value()
-    per = {}
-    for n_paths in (2 * LANES, 16 * LANES, 160 * LANES):  # whole lanes; the same steps for all
-        rate = srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n_paths, level, repeats=repeats)
-        per[n_paths] = 1e9 / rate
-        print(f"  {n_paths:6d} paths: {per[n_paths]:6.0f} ns per path-step")
-    small, large = 2 * LANES, 160 * LANES
-    slope = (per[large] * large - per[small] * small) / (large - small)
-    print(f"  fixed cost per step ≈ {(per[small] - slope) * small / 1e3:.2f} µs (intercept, whole lanes); "
-          f"{large} vs {16 * LANES}: {per[large] / per[16 * LANES]:.2f}x")
+    sizes = (2 * LANES, 16 * LANES, 160 * LANES)  # whole lanes; the same steps for all
+    # seconds per step, in rounds of the three sizes in turn: a slow spell of the machine then
+    # slows one round's sizes alike, and each round gives its own fit of the fixed cost
+    per_step = np.array([[n / srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n, level, repeats=1) for n in sizes]
+                         for _ in range(repeats)])
+    for n, best in zip(sizes, per_step.min(axis=0)):
+        print(f"  {n:6d} paths: {best / n * 1e9:6.0f} ns per path-step (best of {repeats})")
+    small, large = sizes[0], sizes[-1]
+    slope = (per_step[:, -1] - per_step[:, 0]) / (large - small)
+    fixed = (per_step[:, 0] - small * slope) * 1e6
+    ratio = per_step[:, -1].min() / large / (per_step[:, 1].min() / sizes[1])
+    print(f"  fixed cost per step ≈ {np.median(fixed):.2f} µs (intercept of {small} and {large} paths, median of "
+          f"{repeats} rounds, {fixed.min():.2f} to {fixed.max():.2f}); {large} vs {sizes[1]}: {ratio:.2f}x")
     # a partial lane is padded to LANES paths: 1 path costs what a lane costs
     lane = {n: 1e6 / srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n, level, repeats=repeats) * n for n in (1, LANES)}
     print(f"  one path {lane[1]:.1f} µs per step, one lane of {LANES} paths {lane[LANES]:.1f} µs per step")

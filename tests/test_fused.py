@@ -262,6 +262,9 @@ def test_every_lane_of_the_workspace_starts_on_a_cache_line(sizes):
         rows = a.reshape(-1, a.shape[-1])
         assert all(row.ctypes.data % 64 == 0 for row in rows)  # every row of a stage array too
     assert {a.dtype for a in stages[-1][:3]} == {np.dtype(np.int64)}
+    # carved from one buffer: no two arrays share a byte
+    spans = sorted((a.ctypes.data, a.ctypes.data + a.nbytes) for a in lanes)
+    assert all(end <= start for (_, end), (start, _) in zip(spans, spans[1:]))
 
 
 def test_a_lane_flags_only_its_path_outside_the_series_radius():
