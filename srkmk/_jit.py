@@ -10,6 +10,7 @@
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -110,9 +111,10 @@ def helper(fn):
                                                          "no_cfunc_wrapper": True})
 
 
+@functools.lru_cache(maxsize=None)
 def python_callable(fn):
     """A helper of :func:`helper` compiled again, with the wrappers a call from Python needs (for
-    tests of a helper alone). Plain functions and kernels are returned as they are."""
+    tests of a helper alone), once per helper. Plain functions and kernels are returned as they are."""
     if not AVAILABLE or not isinstance(fn, _Helper):
         return fn
     return _numba.njit(cache=False)(fn.py_func)
