@@ -9,7 +9,7 @@ two workers. The same numbers come here from one call per chunk and block:
 
 * ``SeedSequence``: O'Neill's ``seed_seq_fe`` hash as numpy implements it
   (``numpy/random/bit_generator.pyx``: ``hashmix``, ``mix``, ``mix_entropy`` and
-  ``generate_state``), in numpy on uint32 arrays, vectorised over paths.
+  ``generate_state``), compiled; the words before a path's index are hashed once for all paths.
 * ``PCG64``, compiled: the 128-bit LCG with the XSL-RR output (O'Neill, "PCG: a family of
   simple fast space-efficient statistically good algorithms for random number generation",
   2014), seeded as numpy's ``pcg64_set_seed``; 128-bit products from 32-bit halves.
@@ -27,7 +27,7 @@ import operator
 
 import numpy as np
 
-from ._jit import AVAILABLE, helper, jit
+from ._jit import AVAILABLE, helper, inline, jit
 from ._random import EXPONENT_52
 
 if AVAILABLE:  # numpy's ziggurat tables (ziggurat_constants.h), as numba copies them
@@ -39,12 +39,13 @@ else:  # without numba, numpy draws the normals itself
     _KI = _WI = _FI = _KF = None
     _NOR_R = _NOR_INV_R = None
 
-# --- SeedSequence (numpy/random/bit_generator.pyx), vectorised over paths in numpy -----------
+# --- SeedSequence (numpy/random/bit_generator.pyx), compiled over paths ----------------------
 
-_INIT_A, _MULT_A = np.uint32(0x43B0D7E5), np.uint32(0x931E8875)
-_INIT_B, _MULT_B = np.uint32(0x8B51F9DD), np.uint32(0x58F38DED)
-_MIX_MULT_L, _MIX_MULT_R = np.uint32(0xCA01F9DD), np.uint32(0x4973F715)
-_XSHIFT = np.uint32(16)
+# numpy's constants, as uint64 (the hash works mod 2^32 in uint64 words)
+_INIT_A, _MULT_A = np.uint64(0x43B0D7E5), np.uint64(0x931E8875)
+_INIT_B, _MULT_B = np.uint64(0x8B51F9DD), np.uint64(0x58F38DED)
+_MIX_MULT_L, _MIX_NEG_R = np.uint64(0xCA01F9DD), np.uint64(2**32 - 0x4973F715)  # -R mod 2^32
+_XSHIFT, _M32 = np.uint64(16), np.uint64(0xFFFFFFFF)
 #: numpy's default pool size, that of every SeedSequence srkmk makes.
 POOL_SIZE = 4
 
@@ -54,63 +55,74 @@ def child_words(seed: np.random.SeedSequence, paths: range, suffix: tuple[int, .
     """``SeedSequence(seed.entropy, spawn_key=seed.spawn_key + (p, *suffix), pool_size=pool_size)
     .generate_state(n_words, np.uint64)`` for every p in ``paths``: (len(paths), n_words) uint64.
 
-    numpy's hash on uint32 arrays, one row per path (arithmetic mod 2^32, as numpy's C); a path
-    whose index needs two words hashes one word more, so the hash constants are per path."""
+    The words before p are the same for every path, so their part of the hash is done once."""
     prefix = _words(seed.entropy)
     prefix += [0] * max(0, pool_size - len(prefix))  # numpy pads whenever there is a spawn key
     prefix += _words(tuple(seed.spawn_key))
-    tail = _words(tuple(suffix))
-    p = np.arange(paths.start, paths.stop, dtype=np.uint64)
-    two = p >= 2**32
-    P, start = len(p), len(prefix)
-    entropy = np.zeros((P, start + 2 + len(tail)), dtype=np.uint32)
-    entropy[:, :start] = prefix
-    entropy[:, start] = (p & np.uint64(0xFFFFFFFF)).astype(np.uint32)
-    entropy[two, start + 1] = (p[two] >> np.uint64(32)).astype(np.uint32)
-    entropy[two, start + 2:] = tail
-    entropy[~two, start + 1:start + 1 + len(tail)] = tail
-    length = start + 1 + two + len(tail)
-    with np.errstate(over="ignore"):
-        pool = _mix_entropy(entropy, length, pool_size)
-        state = np.empty((P, 2 * n_words), dtype=np.uint32)
-        hash_const = _INIT_B
-        for i in range(2 * n_words):  # generate_state
-            value = (pool[:, i % pool_size] ^ hash_const) * (hash_const * _MULT_B)
-            hash_const = hash_const * _MULT_B
-            state[:, i] = value ^ (value >> _XSHIFT)
-    low, high = state[:, 0::2].astype(np.uint64), state[:, 1::2].astype(np.uint64)
-    return low | (high << np.uint64(32))
+    out = np.empty((len(paths), n_words), dtype=np.uint64)
+    with np.errstate(over="ignore"):  # without numba, numpy's uint64 scalars warn on wrapping
+        return _child_words(np.array(prefix, np.uint64), np.array(_words(tuple(suffix)), np.uint64),
+                            paths.start, pool_size, out)
 
 
-def _mix_entropy(entropy: np.ndarray, length: np.ndarray, pool_size: int) -> np.ndarray:
-    """numpy's ``mix_entropy`` of the first ``length[p]`` words of row p: the pools (P, pool_size)."""
-    P = entropy.shape[0]
-    hash_const = np.full(P, _INIT_A, dtype=np.uint32)
+@helper
+def _hash(value, hash_const, mult):
+    """numpy's ``hashmix`` (mult = MULT_A), and ``generate_state``'s hash (MULT_B), on one word:
+    (hash, next hash constant)."""
+    value ^= hash_const
+    hash_const = (hash_const * mult) & _M32
+    value = (value * hash_const) & _M32
+    return value ^ (value >> _XSHIFT), hash_const
 
-    def hashmix(value, active=None):
-        nonlocal hash_const
-        value = value ^ hash_const
-        advanced = hash_const * _MULT_A
-        hash_const = advanced if active is None else np.where(active, advanced, hash_const)
-        value = value * hash_const
-        return value ^ (value >> _XSHIFT)
 
-    def mix(x, y):
-        result = _MIX_MULT_L * x - _MIX_MULT_R * y
-        return result ^ (result >> _XSHIFT)
+@helper
+def _mix(x, y):
+    """numpy's ``mix``: L·x − R·y mod 2^32, then the xorshift."""
+    result = (((_MIX_MULT_L * x) & _M32) + ((_MIX_NEG_R * y) & _M32)) & _M32
+    return result ^ (result >> _XSHIFT)
 
-    pool = np.empty((P, pool_size), dtype=np.uint32)
-    for i in range(pool_size):  # every row has at least pool_size words (padded)
-        pool[:, i] = hashmix(entropy[:, i])
+
+@inline
+def _mix_in(pool, word, hash_const):
+    """``mix_entropy``'s step for a word past the pool's first fill: mix its hash into every
+    entry of ``pool``, in place. Returns the next hash constant."""
+    for i in range(pool.size):
+        hashed, hash_const = _hash(word, hash_const, _MULT_A)
+        pool[i] = _mix(pool[i], hashed)
+    return hash_const
+
+
+@jit
+def _child_words(prefix, tail, start, pool_size, out):
+    """The words of :func:`child_words` for paths start, start + 1, …: row k of ``out`` (P, n_words)
+    from the entropy ``prefix``, then the path's index (one word, two past 2^32), then ``tail``."""
+    shared = np.empty(pool_size, np.uint64)
+    hash_const = _INIT_A
+    for i in range(pool_size):  # mix_entropy: the pool's first fill, then its entries into each other
+        shared[i], hash_const = _hash(prefix[i], hash_const, _MULT_A)
     for i_src in range(pool_size):
         for i_dst in range(pool_size):
             if i_src != i_dst:
-                pool[:, i_dst] = mix(pool[:, i_dst], hashmix(pool[:, i_src]))
-    for i_src in range(pool_size, entropy.shape[1]):
-        active = i_src < length
-        for i_dst in range(pool_size):
-            pool[:, i_dst] = np.where(active, mix(pool[:, i_dst], hashmix(entropy[:, i_src], active)), pool[:, i_dst])
-    return pool
+                hashed, hash_const = _hash(shared[i_src], hash_const, _MULT_A)
+                shared[i_dst] = _mix(shared[i_dst], hashed)
+    for i in range(pool_size, prefix.size):
+        hash_const = _mix_in(shared, prefix[i], hash_const)
+    shared_const = hash_const
+    pool = np.empty(pool_size, np.uint64)
+    for k in range(out.shape[0]):
+        p = np.uint64(start + k)
+        pool[:] = shared
+        hash_const = _mix_in(pool, p & _M32, shared_const)
+        if p > _M32:
+            hash_const = _mix_in(pool, p >> _U32, hash_const)
+        for word in tail:
+            hash_const = _mix_in(pool, word, hash_const)
+        hash_const = _INIT_B  # generate_state: 2 n_words uint32 words, paired into uint64
+        for i in range(out.shape[1]):
+            low, hash_const = _hash(pool[(2 * i) % pool_size], hash_const, _MULT_B)
+            high, hash_const = _hash(pool[(2 * i + 1) % pool_size], hash_const, _MULT_B)
+            out[k, i] = low | (high << _U32)
+    return out
 
 
 def _words(x) -> list[int]:
