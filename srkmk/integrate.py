@@ -90,14 +90,16 @@ def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_path
     return task
 
 
-def block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, budget: int = 2**20) -> int:
+def block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, budget: int = 2**18) -> int:
     """Fine steps per block: a multiple of ``coarsest_factor`` that divides ``fine_steps``,
     at most about ``budget`` doubles of increments per block (but at least one coarse step).
 
-    The default, 8 MB of increments, keeps a block in the caches between drawing it and the
-    kernel reading it: against 64 MB, 1000 AUV paths × 2^10 ran 9% faster with gEM and 7% with the
-    ambient SRIW1, the other schemes and S² 1-2% (medians of 6 rounds in one process, 2-core AMD
-    EPYC). Blocks never change a result."""
+    The default, 2 MB of increments, keeps a block in the caches between drawing it and the
+    kernel reading it, and its arrays small enough to be reused rather than mapped afresh per
+    solve. Against 64 MB, 1000 AUV paths × 2^10 ran 9% faster with gEM and 7% with the ambient
+    SRIW1; against 8 MB, 128 paths ran gSRK1.5 at 148–150 ns per path-step instead of 160–163,
+    and 1000 paths at the same speed (2-core AMD EPYC, one process, alternated). Blocks never
+    change a result."""
     coarse_steps = fine_steps // coarsest_factor
     target = max(coarsest_factor, min(4096, budget // max(doubles_per_step, 1)))
     best = 1
