@@ -111,7 +111,8 @@ def _child_words(prefix, tail, start, pool_size, out):
     pool = np.empty(pool_size, np.uint64)
     for k in range(out.shape[0]):
         p = np.uint64(start + k)
-        pool[:] = shared
+        for i in range(pool_size):  # (a slice assignment would compile numba's shape-error strings: 2 s)
+            pool[i] = shared[i]
         hash_const = _mix_in(pool, p & _M32, shared_const)
         if p > _M32:
             hash_const = _mix_in(pool, p >> _U32, hash_const)
