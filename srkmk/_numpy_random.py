@@ -59,10 +59,10 @@ def child_words(seed: np.random.SeedSequence, paths: range, suffix: tuple[int, .
     prefix = _words(seed.entropy)
     prefix += [0] * max(0, pool_size - len(prefix))  # numpy pads whenever there is a spawn key
     prefix += _words(tuple(seed.spawn_key))
-    out = np.empty((len(paths), n_words), dtype=np.uint64)
+    out, pools = np.empty((len(paths), n_words), dtype=np.uint64), np.empty((2, pool_size), dtype=np.uint64)
     with np.errstate(over="ignore"):  # without numba, numpy's uint64 scalars warn on wrapping
         return _child_words(np.array(prefix, np.uint64), np.array(_words(tuple(suffix)), np.uint64),
-                            paths.start, pool_size, out)
+                            np.uint64(paths.start), pools, out)
 
 
 @helper
@@ -92,11 +92,13 @@ def _mix_in(pool, word, hash_const):
     return hash_const
 
 
-@jit
-def _child_words(prefix, tail, start, pool_size, out):
+@jit(refcount=False)
+def _child_words(prefix, tail, start, pools, out):
     """The words of :func:`child_words` for paths start, start + 1, …: row k of ``out`` (P, n_words)
-    from the entropy ``prefix``, then the path's index (one word, two past 2^32), then ``tail``."""
-    shared = np.empty(pool_size, np.uint64)
+    from the entropy ``prefix``, then the path's index (one word, two past 2^32), then ``tail``.
+    ``pools`` (2, pool_size) is scratch: the pool of the shared prefix, and a path's."""
+    shared, pool = pools[0], pools[1]
+    pool_size = pool.size
     hash_const = _INIT_A
     for i in range(pool_size):  # mix_entropy: the pool's first fill, then its entries into each other
         shared[i], hash_const = _hash(prefix[i], hash_const, _MULT_A)
@@ -107,10 +109,8 @@ def _child_words(prefix, tail, start, pool_size, out):
                 shared[i_dst] = _mix(shared[i_dst], hashed)
     for i in range(pool_size, prefix.size):
         hash_const = _mix_in(shared, prefix[i], hash_const)
-    shared_const = hash_const
-    pool = np.empty(pool_size, np.uint64)
+    shared_const, p = hash_const, start
     for k in range(out.shape[0]):
-        p = np.uint64(start + k)
         for i in range(pool_size):  # (a slice assignment would compile numba's shape-error strings: 2 s)
             pool[i] = shared[i]
         hash_const = _mix_in(pool, p & _M32, shared_const)
@@ -123,6 +123,7 @@ def _child_words(prefix, tail, start, pool_size, out):
             low, hash_const = _hash(pool[(2 * i) % pool_size], hash_const, _MULT_B)
             high, hash_const = _hash(pool[(2 * i + 1) % pool_size], hash_const, _MULT_B)
             out[k, i] = low | (high << _U32)
+        p += _U1
     return out
 
 
