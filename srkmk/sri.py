@@ -51,23 +51,29 @@ class TableauPlan:
             return scheme
         t = get_scheme(scheme)
         s = t.stages
+        # as nested lists: a solve plans its tableau once, and numpy costs ~1 µs per tiny reduction
+        A0, A1, B0, B1 = (getattr(t, key).tolist() for key in ("A0", "A1", "B0", "B1"))
         betas = np.stack([t.beta1, t.beta2, t.beta3, t.beta4])
 
+        def used_column(j, *matrices):
+            return any(M[i][j] for M in matrices for i in range(s))
+
+        def x_row(i, A, B):  # the stage is X itself: row i of (A, B) is zero
+            return not any(A[i]) and not any(B[i])
+
         def entries(A, B, i):
-            return tuple((j, float(A[i, j]), float(B[i, j])) for j in range(i) if A[i, j] or B[i, j])
+            return tuple((j, A[i][j], B[i][j]) for j in range(i) if A[i][j] or B[i][j])
 
-        def flags(values):
-            return tuple(bool(v) for v in values)
-
+        weights = betas.tolist()
         return cls(
             tableau=t,
-            needs_a=flags((t.alpha != 0) | t.A0.any(axis=0) | t.A1.any(axis=0)),
-            needs_b=flags(betas.any(axis=0) | t.B0.any(axis=0) | t.B1.any(axis=0)),
-            h0_is_x=flags(~(t.A0.any(axis=1) | t.B0.any(axis=1))),
-            h1_is_x=flags(~(t.A1.any(axis=1) | t.B1.any(axis=1))),
-            h0_entries=tuple(entries(t.A0, t.B0, i) for i in range(s)),
-            h1_entries=tuple(entries(t.A1, t.B1, i) for i in range(s)),
-            scalar_weights=tuple((k, beta[:, None, None]) for k, beta in enumerate(betas) if k == 0 or beta.any()),
+            needs_a=tuple(bool(t.alpha[j]) or used_column(j, A0, A1) for j in range(s)),
+            needs_b=tuple(any(w[j] for w in weights) or used_column(j, B0, B1) for j in range(s)),
+            h0_is_x=tuple(x_row(i, A0, B0) for i in range(s)),
+            h1_is_x=tuple(x_row(i, A1, B1) for i in range(s)),
+            h0_entries=tuple(entries(A0, B0, i) for i in range(s)),
+            h1_entries=tuple(entries(A1, B1, i) for i in range(s)),
+            scalar_weights=tuple((k, beta[:, None, None]) for k, beta in enumerate(betas) if k == 0 or any(weights[k])),
         )
 
     def kernel_data(self) -> tuple[tuple, np.ndarray]:
