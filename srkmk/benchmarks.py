@@ -273,18 +273,23 @@ def two_workers(n_paths: int, level: int, repeats: int) -> None:
 def linearity(level: int, repeats: int) -> None:
     sde, y0 = auv_sde(), auv_initial_value()
     sizes = (2 * LANES, 16 * LANES, 160 * LANES)  # whole lanes; the same steps for all
+    rounds = 2 * repeats + 1  # at 128 paths a step takes about 20 µs: 5% noise moves an intercept by 1 µs
     # seconds per step, in rounds of the three sizes in turn: a slow spell of the machine then
     # slows one round's sizes alike, and each round gives its own fit of the fixed cost
     per_step = np.array([[n / srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n, level, repeats=1) for n in sizes]
-                         for _ in range(repeats)])
+                         for _ in range(rounds)])
     for n, best in zip(sizes, per_step.min(axis=0)):
-        print(f"  {n:6d} paths: {best / n * 1e9:6.0f} ns per path-step (best of {repeats})")
+        print(f"  {n:6d} paths: {best / n * 1e9:6.0f} ns per path-step (best of {rounds})")
     small, large = sizes[0], sizes[-1]
-    slope = (per_step[:, -1] - per_step[:, 0]) / (large - small)
-    fixed = (per_step[:, 0] - small * slope) * 1e6
-    ratio = per_step[:, -1].min() / large / (per_step[:, 1].min() / sizes[1])
-    print(f"  fixed cost per step ≈ {np.median(fixed):.2f} µs (intercept of {small} and {large} paths, median of "
-          f"{repeats} rounds, {fixed.min():.2f} to {fixed.max():.2f}); {large} vs {sizes[1]}: {ratio:.2f}x")
+
+    def intercept(times):  # µs per step at no paths, on the line through the smallest and largest size
+        return (times[..., 0] - small * (times[..., -1] - times[..., 0]) / (large - small)) * 1e6
+    best, rounds_fit = per_step.min(axis=0), intercept(per_step)
+    ratio = best[-1] / large / (best[1] / sizes[1])
+    print(f"  fixed cost per step ≈ {intercept(best):.2f} µs (intercept of {small} and {large} paths, from each "
+          f"size's best of {rounds}: the machine's slow spells only add time); single rounds "
+          f"{np.median(rounds_fit):.2f} median, {rounds_fit.min():.2f} to {rounds_fit.max():.2f}; "
+          f"{large} vs {sizes[1]}: {ratio:.2f}x")
     # a partial lane is padded to LANES paths: 1 path costs what a lane costs
     lane = {n: 1e6 / srkmk_rate(sde, y0, SRKMK["gSRK1.5"], n, level, repeats=repeats) * n for n in (1, LANES)}
     print(f"  one path {lane[1]:.1f} µs per step, one lane of {LANES} paths {lane[LANES]:.1f} µs per step")
