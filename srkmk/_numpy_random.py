@@ -39,13 +39,17 @@ else:  # without numba, numpy draws the normals itself
     _KI = _WI = _FI = _KF = None
     _NOR_R = _NOR_INV_R = None
 
+# uint64 constants as globals: numba freezes a global once, but types a call np.uint64(k) at every use
+_U0, _U1, _U8, _U9, _U11, _U32, _U58, _U63, _U64 = (np.uint64(k) for k in (0, 1, 8, 9, 11, 32, 58, 63, 64))
+_BYTE, _MASK32, _MASK52 = np.uint64(0xFF), np.uint64(0xFFFFFFFF), np.uint64(0x000FFFFFFFFFFFFF)
+
 # --- SeedSequence (numpy/random/bit_generator.pyx), compiled over paths ----------------------
 
 # numpy's constants, as uint64 (the hash works mod 2^32 in uint64 words)
 _INIT_A, _MULT_A = np.uint64(0x43B0D7E5), np.uint64(0x931E8875)
 _INIT_B, _MULT_B = np.uint64(0x8B51F9DD), np.uint64(0x58F38DED)
 _MIX_MULT_L, _MIX_NEG_R = np.uint64(0xCA01F9DD), np.uint64(2**32 - 0x4973F715)  # -R mod 2^32
-_XSHIFT, _M32 = np.uint64(16), np.uint64(0xFFFFFFFF)
+_XSHIFT = np.uint64(16)
 #: numpy's default pool size, that of every SeedSequence srkmk makes.
 POOL_SIZE = 4
 
@@ -60,9 +64,8 @@ def child_words(seed: np.random.SeedSequence, paths: range, suffix: tuple[int, .
     prefix += [0] * max(0, pool_size - len(prefix))  # numpy pads whenever there is a spawn key
     prefix += _words(tuple(seed.spawn_key))
     out, pools = np.empty((len(paths), n_words), dtype=np.uint64), np.empty((2, pool_size), dtype=np.uint64)
-    with np.errstate(over="ignore"):  # without numba, numpy's uint64 scalars warn on wrapping
-        return _child_words(np.array(prefix, np.uint64), np.array(_words(tuple(suffix)), np.uint64),
-                            np.uint64(paths.start), pools, out)
+    return _child_words(np.array(prefix, np.uint64), np.array(_words(tuple(suffix)), np.uint64),
+                        np.uint64(paths.start), pools, out)
 
 
 @helper
@@ -70,15 +73,15 @@ def _hash(value, hash_const, mult):
     """numpy's ``hashmix`` (mult = MULT_A), and ``generate_state``'s hash (MULT_B), on one word:
     (hash, next hash constant)."""
     value ^= hash_const
-    hash_const = (hash_const * mult) & _M32
-    value = (value * hash_const) & _M32
+    hash_const = (hash_const * mult) & _MASK32
+    value = (value * hash_const) & _MASK32
     return value ^ (value >> _XSHIFT), hash_const
 
 
 @helper
 def _mix(x, y):
     """numpy's ``mix``: L·x − R·y mod 2^32, then the xorshift."""
-    result = (((_MIX_MULT_L * x) & _M32) + ((_MIX_NEG_R * y) & _M32)) & _M32
+    result = (((_MIX_MULT_L * x) & _MASK32) + ((_MIX_NEG_R * y) & _MASK32)) & _MASK32
     return result ^ (result >> _XSHIFT)
 
 
@@ -113,8 +116,8 @@ def _child_words(prefix, tail, start, pools, out):
     for k in range(out.shape[0]):
         for i in range(pool_size):  # (a slice assignment would compile numba's shape-error strings: 2 s)
             pool[i] = shared[i]
-        hash_const = _mix_in(pool, p & _M32, shared_const)
-        if p > _M32:
+        hash_const = _mix_in(pool, p & _MASK32, shared_const)
+        if p > _MASK32:
             hash_const = _mix_in(pool, p >> _U32, hash_const)
         for word in tail:
             hash_const = _mix_in(pool, word, hash_const)
@@ -144,9 +147,6 @@ def _words(x) -> list[int]:
 # --- PCG64 (numpy/random/src/pcg64/pcg64.h) ---------------------------------------------------
 
 _MULT_HI, _MULT_LO = np.uint64(2549297995355413924), np.uint64(4865540595714422341)
-# uint64 constants as globals: numba freezes a global once, but types a call np.uint64(k) at every use
-_U0, _U1, _U8, _U9, _U11, _U32, _U58, _U63, _U64 = (np.uint64(k) for k in (0, 1, 8, 9, 11, 32, 58, 63, 64))
-_BYTE, _MASK32, _MASK52 = np.uint64(0xFF), np.uint64(0xFFFFFFFF), np.uint64(0x000FFFFFFFFFFFFF)
 
 
 @helper
