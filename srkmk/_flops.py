@@ -81,7 +81,8 @@ def _count_in_this_process(scheme: str, form: str, q) -> dict:
         sqrt_calls[0] += 1
         return math.sqrt(x)
 
-    _lanes.math = types.SimpleNamespace(sqrt=sqrt, isfinite=math.isfinite, pi=math.pi)
+    counting = types.SimpleNamespace(sqrt=sqrt, isfinite=math.isfinite, pi=math.pi)
+    _lanes.math = counting
     sde = auv_sde()
     _jit.AVAILABLE = True  # let the Stepper plan the compiled path; its kernels stay Python here
     try:
@@ -89,6 +90,7 @@ def _count_in_this_process(scheme: str, form: str, q) -> dict:
     finally:
         _jit.AVAILABLE = False
     entry, constants = stepper.fused
+    entry.__globals__["math"] = counting  # the kernel is a copy of _lanes._advance with globals of its own
     P, S = _lanes.LANES, 2
     (grids,) = BrownianPaths(P, 1, S * 2.0**-10, S, seed=1).blocks(range(P), S, (1,), I10=stepper.uses_I10)
     inc = grids[1]

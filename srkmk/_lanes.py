@@ -25,6 +25,7 @@ sees constant distances between rows); a state's components are in C order, y[i 
 from __future__ import annotations
 
 import math
+import types
 from functools import lru_cache
 from itertools import accumulate
 from math import prod  # by name: srkmk._flops swaps the module math for its counters
@@ -585,21 +586,21 @@ def _ambient_finish(act, y, new, yy, fl, lw):
 
 # --- the block kernel -----------------------------------------------------------------------------
 
-@inline
-def _advance(at_x, drift, column, finish, act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params,
-             ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages, dim, D):
+def _advance(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages):
     """Advance the states Y (P, D) over the S steps of the increments, in place, LANES paths at a time.
 
-    The action (``act``, ``gen``, ``gen_jvp``), the algebra (``dexpinv``, ``dexpinv_d``, ``dexp``)
-    and the maps (``maps``, ``maps_jvp``, reading ``params``) are lane functions, which numba
-    specialises for each combination. tableau = (A0, A1, B0, B1, α, β1, β2, β3, β4); plan (4, s)
-    int: needs_a, needs_b, h0_is_x, h1_is_x. dW (P, S, m); I10 (P, S, m) or empty; area
-    (P, S, m, m) or empty (A = 0); ``general``: the general-noise form (double integrals) instead
-    of the scalar form. ``dim`` and ``D`` are the lengths of an algebra (or ambient) vector and of
-    a state, constants where the entry point knows them. traj (S, P, D) or empty; bad (P,) gets
-    the first non-finite step or −1; status (P,) the flags. ``vectors`` and ``stages`` are the
-    workspace of :func:`workspace`, every vector there a lane and the lane scratch last in ``stages``.
+    The template of every lane kernel: :func:`lane_kernel` compiles a copy of it with its free
+    names bound, the variant's stage functions (``at_x``, ``drift``, ``column``, ``finish``), the
+    action (``act``, ``gen``, ``gen_jvp``), the algebra (``dexpinv``, ``dexpinv_d``, ``dexp``), the
+    maps (``maps``, ``maps_jvp``, reading ``params``), all lane functions, and ``state_size``, the
+    length D of a state where the action fixes it (0: ``Y.shape[1]``). tableau = (A0, A1, B0, B1,
+    α, β1, β2, β3, β4); plan (4, s) int: needs_a, needs_b, h0_is_x, h1_is_x. dW (P, S, m); I10
+    (P, S, m) or empty; area (P, S, m, m) or empty (A = 0); ``general``: the general-noise form
+    (double integrals) instead of the scalar form. traj (S, P, D) or empty; bad (P,) gets the first
+    non-finite step or −1; status (P,) the flags. ``vectors`` and ``stages`` are the workspace of
+    :func:`workspace`, every vector there a lane and the lane scratch last in ``stages``.
     """
+    D = Y.shape[1] if state_size == 0 else state_size
     A0, A1, B0, B1, alpha, beta1, beta2, beta3, beta4 = tableau
     X, H, new, aX, y = vectors[0], vectors[1], vectors[2], vectors[3], vectors[4]
     ws = vectors[5:]
@@ -766,100 +767,32 @@ def _aligned_zeros(shapes) -> list:
     return out
 
 
-# --- Entry points ----------------------------------------------------------------------------------
-#
-# Per built-in action with affine maps: the SRKMK form with the series or the closed-form dexp⁻¹,
-# and the ambient form, each compiled and cached on first use (written out one per variant: numba's
-# disk cache finds a kernel by its function's name and place in the source). The dimensions of so(3)
-# and se(3) are compile-time constants, so LLVM unrolls the component loops around the lane loops.
+# --- Kernels ----------------------------------------------------------------------------------------
 
-_SO3, _SE3 = 3, 6
+#: The stage functions of each variant: the SRKMK step in the algebra (with the series or the
+#: closed-form dexp⁻¹, which the operations hold), and the ambient SRI step.
+_LIE = (_lie_at_x, _lie_drift, _lie_column, _lie_finish)
+STAGES = {"series": _LIE, "closed": _LIE, "ambient": (_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish)}
 
 
-@jit(refcount=False)
-def advance_so3_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                       vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_series, _so3_dexpinv_d_series, _so3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SO3, Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_so3_closed(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                       vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_closed, _so3_dexpinv_d_closed, _so3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SO3, Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_so3_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                        vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_series, _so3_dexpinv_d_series, _so3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, Y.shape[1], Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_se3_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                       vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_series, _se3_dexpinv_d_series, _se3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SE3, _SE3)
-
-
-@jit(refcount=False)
-def advance_se3_closed(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                       vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_closed, _se3_dexpinv_d_closed, _se3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SE3, _SE3)
-
-
-@jit(refcount=False)
-def advance_se3_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                        vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_series, _se3_dexpinv_d_series, _se3_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, _SE3, _SE3)
-
-
-@jit(refcount=False)
-def advance_translation_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                               vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _tr_act, _tr_gen, _tr_gen_jvp, _tr_dexpinv, _tr_dexpinv_d, _tr_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, Y.shape[1], Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_translation_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                                vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _tr_act, _tr_gen, _tr_gen_jvp, _tr_dexpinv, _tr_dexpinv_d, _tr_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, Y.shape[1], Y.shape[1])
-
-
-#: Cached lane kernels for the built-in actions with affine maps: (action, variant) -> kernel.
-ENTRY_POINTS = {
-    ("so3_left", "series"): advance_so3_series,
-    ("so3_left", "closed"): advance_so3_closed,
-    ("so3_left", "ambient"): advance_so3_ambient,
-    ("se3_dual", "series"): advance_se3_series,
-    ("se3_dual", "closed"): advance_se3_closed,
-    ("se3_dual", "ambient"): advance_se3_ambient,
-    ("translation", "series"): advance_translation_series,
-    ("translation", "closed"): advance_translation_series,  # dexp⁻¹ = id either way
-    ("translation", "ambient"): advance_translation_ambient,
-}
+def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affine_maps, _affine_jvp),
+                state_size: int = 0, cache: bool = True):
+    """The compiled lane kernel ``name``: :func:`_advance` with its free names bound to the stage
+    functions of ``variant`` (:data:`STAGES`), the six lane ``operations`` of an action (act,
+    gen, gen_jvp, dexp⁻¹, its derivative, dexp), the lane ``maps`` (maps, maps_jvp) and
+    ``state_size`` (0: read from the states). numba resolves the bound names at compile time, as
+    it does module globals, and caches the kernel on disk under ``name`` (``cache=False`` for user
+    row maps, compiled once per process). One copy of the step for every action: numba's inlining
+    of a function into each variant copied its 158 blocks with its whole scope, about 1 s of each
+    kernel's compile (numba issue 8989)."""
+    at_x, drift, column, finish = STAGES[variant]
+    act, gen, gen_jvp, dexpinv, dexpinv_d, dexp = operations
+    names = dict(at_x=at_x, drift=drift, column=column, finish=finish, act=act, gen=gen, gen_jvp=gen_jvp,
+                 dexpinv=dexpinv, dexpinv_d=dexpinv_d, dexp=dexp, maps=maps[0], maps_jvp=maps[1],
+                 state_size=state_size)
+    kernel = types.FunctionType(_advance.__code__, {**_advance.__globals__, **names}, name)
+    kernel.__qualname__, kernel.__doc__ = name, _advance.__doc__
+    return jit(kernel, cache=cache, refcount=False)
 
 
 #: The operations (act, gen, gen_jvp, dexp⁻¹, its derivative, dexp) of each built-in action of this
@@ -873,24 +806,20 @@ OPERATIONS = {
 }
 OPERATIONS["translation", "closed"] = OPERATIONS["translation", "series"]
 
-
-@jit(cache=False, refcount=False)
-def advance_rows_series(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs,
-                        tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages):
-    """The SRKMK lane kernel for user row maps (compiled once per process and combination)."""
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish, act, gen, gen_jvp, dexpinv, dexpinv_d, dexp,
-             maps, maps_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad,
-             status, vectors, stages, vectors[0].shape[0] // LANES, Y.shape[1])
-
-
-@jit(cache=False, refcount=False)
-def advance_rows_ambient(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs,
-                         tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages):
-    """The ambient lane kernel for user row maps."""
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish, act, gen, gen_jvp, dexpinv,
-             dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general,
-             traj, bad, status, vectors, stages, Y.shape[1], Y.shape[1])
+#: Cached lane kernels for the built-in actions with affine maps: (action, variant) -> kernel. The
+#: dimension of se(3)* is a compile-time constant, so LLVM unrolls the component loops around the
+#: lane loops; so(3) acts on R³ and on 3 × k matrices, whose size the states give.
+ENTRY_POINTS = {
+    (action, variant): lane_kernel(f"advance_{short}_{variant}", variant,
+                                   OPERATIONS[action, "series" if variant == "ambient" else variant], state_size=size)
+    for action, short, size in (("so3_left", "so3", 0), ("se3_dual", "se3", 6), ("translation", "translation", 0))
+    for variant in ("series", "closed", "ambient") if (action, variant) != ("translation", "closed")
+}
+ENTRY_POINTS["translation", "closed"] = ENTRY_POINTS["translation", "series"]  # dexp⁻¹ = id either way
 
 
-#: The lane kernels for user row maps, per variant (the closed form differs only in its operations).
-ROW_KERNELS = {"series": advance_rows_series, "closed": advance_rows_series, "ambient": advance_rows_ambient}
+@lru_cache(maxsize=None)
+def row_kernel(variant: str, operations: tuple, maps: tuple):
+    """The lane kernel for user row maps (:func:`row_maps`) on a built-in action, compiled once per
+    process and combination."""
+    return lane_kernel(f"advance_rows_{variant}", variant, operations, maps, cache=False)

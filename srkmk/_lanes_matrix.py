@@ -1,8 +1,9 @@
 """The lane kernels of the matrix actions: so(n) and gl(n) by left multiplication on (n, k)
 matrices, and so(n) by conjugation on Sym(n) (the isospectral action), for any n.
 
-The step is :func:`srkmk._lanes._advance`; this module gives it the action and algebra in the lane
-layout of :mod:`srkmk._lanes` (a matrix of a lane is flat, entry (i, j, l) at (i n + j) LANES + l):
+The step is :func:`srkmk._lanes._advance`, compiled by :func:`srkmk._lanes.lane_kernel`; this
+module gives it the action and algebra in the lane layout of :mod:`srkmk._lanes` (a matrix of a
+lane is flat, entry (i, j, l) at (i n + j) LANES + l):
 
 * vector forms: so(n) by the pairs i < j in row-major order, v_p = V[i, j] = −V[j, i]
   (:func:`srkmk.so`); gl(n) row-major, v[i n + j] = V[i, j] (:func:`srkmk.gl`);
@@ -28,9 +29,8 @@ from __future__ import annotations
 
 import math
 
-from ._jit import helper, jit
-from ._lanes import (LANES, OUTSIDE, _affine_jvp, _affine_maps, _ambient_at_x, _ambient_column, _ambient_drift,
-                     _ambient_finish, _advance, _lie_at_x, _lie_column, _lie_drift, _lie_finish)
+from ._jit import helper
+from ._lanes import LANES, OUTSIDE, lane_kernel
 
 #: ‖X 2⁻ˢ‖₁ ≤ THETA before the Taylor polynomial.
 THETA = 0.125
@@ -387,79 +387,11 @@ def _operations(skew: bool, conjugate: bool) -> tuple:
     return act, gen, gen_jvp, dexpinv, dexpinv_d, dexp
 
 
-_SO_LEFT, _GL_LEFT, _SO_CONJUGATION = _operations(True, False), _operations(False, False), _operations(True, True)
-_so_act, _so_gen, _so_gen_jvp, _so_dexpinv, _so_dexpinv_d, _so_dexp = _SO_LEFT
-_gl_act, _gl_gen, _gl_gen_jvp, _gl_dexpinv, _gl_dexpinv_d, _gl_dexp = _GL_LEFT
-_iso_act, _iso_gen, _iso_gen_jvp, _iso_dexpinv, _iso_dexpinv_d, _iso_dexp = _SO_CONJUGATION
+#: The six operations of each matrix action, for its kernels and those with user row maps.
+OPERATIONS = {"so_left": _operations(True, False), "gl_left": _operations(False, False),
+              "isospectral": _operations(True, True)}
 
-
-# --- entry points (written out one per variant, as in srkmk._lanes: numba's disk cache finds a
-# kernel by its function's name and place in the source) ----------------------------------------
-
-@jit(refcount=False)
-def advance_so_left_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                           vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _so_act, _so_gen, _so_gen_jvp, _so_dexpinv, _so_dexpinv_d, _so_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, vectors[0].shape[0] // LANES, Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_so_left_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                            vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _so_act, _so_gen, _so_gen_jvp, _so_dexpinv, _so_dexpinv_d, _so_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, Y.shape[1], Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_gl_left_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                           vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _gl_act, _gl_gen, _gl_gen_jvp, _gl_dexpinv, _gl_dexpinv_d, _gl_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, vectors[0].shape[0] // LANES, Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_gl_left_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status,
-                            vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _gl_act, _gl_gen, _gl_gen_jvp, _gl_dexpinv, _gl_dexpinv_d, _gl_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, Y.shape[1], Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_isospectral_series(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad,
-                               status, vectors, stages):
-    _advance(_lie_at_x, _lie_drift, _lie_column, _lie_finish,
-             _iso_act, _iso_gen, _iso_gen_jvp, _iso_dexpinv, _iso_dexpinv_d, _iso_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, vectors[0].shape[0] // LANES, Y.shape[1])
-
-
-@jit(refcount=False)
-def advance_isospectral_ambient(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad,
-                                status, vectors, stages):
-    _advance(_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish,
-             _iso_act, _iso_gen, _iso_gen_jvp, _iso_dexpinv, _iso_dexpinv_d, _iso_dexp,
-             _affine_maps, _affine_jvp, params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj,
-             bad, status, vectors, stages, Y.shape[1], Y.shape[1])
-
-
-#: The lane kernels of the matrix actions with affine maps: (action, variant) -> kernel. They
-#: have no closed-form dexp⁻¹, so no "closed" variant.
-ENTRY_POINTS = {
-    ("so_left", "series"): advance_so_left_series,
-    ("so_left", "ambient"): advance_so_left_ambient,
-    ("gl_left", "series"): advance_gl_left_series,
-    ("gl_left", "ambient"): advance_gl_left_ambient,
-    ("isospectral", "series"): advance_isospectral_series,
-    ("isospectral", "ambient"): advance_isospectral_ambient,
-}
-
-#: The six operations of each matrix action, for kernels with user row maps.
-OPERATIONS = {"so_left": _SO_LEFT, "gl_left": _GL_LEFT, "isospectral": _SO_CONJUGATION}
+#: The cached lane kernels of the matrix actions with affine maps: (action, variant) -> kernel.
+#: They have no closed-form dexp⁻¹, so no "closed" variant.
+ENTRY_POINTS = {(action, variant): lane_kernel(f"advance_{action}_{variant}", variant, operations)
+                for action, operations in OPERATIONS.items() for variant in ("series", "ambient")}
