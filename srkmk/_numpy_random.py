@@ -234,22 +234,27 @@ def _normal_after(r, hi, lo, inc_hi, inc_lo):
 _LANES, _TILE = 64, 32
 
 
-@jit
 def standard_normals(states, out):
     """Fill out (P, N) with standard normals, row p from PCG64 stream p of ``states`` (4, P),
-    advanced in place: numpy's ``Generator.standard_normal(out=out[p])``.
+    advanced in place: numpy's ``Generator.standard_normal(out=out[p])``."""
+    words = np.empty((6, _LANES), np.uint64)
+    _standard_normals(states, out, words, words[5].view(np.float64), np.empty(_LANES, np.bool_),
+                      np.empty(_TILE * _LANES))
+    return out
+
+
+@jit(refcount=False)
+def _standard_normals(states, out, words, signed_2p52, accepted, tile):
+    """:func:`standard_normals` on its scratch: ``words`` (6, 64) uint64, the rows the lane's PCG64
+    states (hi, lo, inc_hi, inc_lo), its draws and their signed bits, which ``signed_2p52`` (64,)
+    views as doubles; ``accepted`` (64,) bool and a tile (32 · 64,).
 
     Lanes of 64 paths draw their j-th normal together, branch-free so that the loop
     vectorises: the 52-bit uniform becomes a double by setting 2^52's exponent over it (exact,
     where AVX2 has no integer conversion), and the rare paths that fail the first test then
     finish on their own. Normals go out in tiles of 32 per path."""
     P, N = out.shape
-    hi, lo = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64)
-    inc_hi, inc_lo = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64)
-    draw, signed_bits = np.empty(_LANES, np.uint64), np.empty(_LANES, np.uint64)
-    signed_2p52 = signed_bits.view(np.float64)  # ±(2^52 + rabs)
-    accepted = np.empty(_LANES, np.bool_)
-    tile = np.empty(_TILE * _LANES)
+    hi, lo, inc_hi, inc_lo, draw, signed_bits = words[0], words[1], words[2], words[3], words[4], words[5]
     for p0 in range(0, P, _LANES):
         valid = min(_LANES, P - p0)
         for p in range(valid):
@@ -281,4 +286,3 @@ def standard_normals(states, out):
                     out[p0 + p, j0 + jj] = tile[jj * _LANES + p]
         for p in range(valid):
             states[0, p0 + p], states[1, p0 + p] = hi[p], lo[p]
-    return out
