@@ -772,7 +772,8 @@ def _aligned_zeros(shapes) -> list:
 #: The stage functions of each variant: the SRKMK step in the algebra (with the series or the
 #: closed-form dexp⁻¹, which the operations hold), and the ambient SRI step.
 _LIE = (_lie_at_x, _lie_drift, _lie_column, _lie_finish)
-STAGES = {"series": _LIE, "closed": _LIE, "ambient": (_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish)}
+_AMBIENT = (_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish)
+STAGES = {"series": _LIE, "closed": _LIE, "ambient": _AMBIENT}
 
 
 def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affine_maps, _affine_jvp),
@@ -782,9 +783,9 @@ def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affi
     gen, gen_jvp, dexp⁻¹, its derivative, dexp), the lane ``maps`` (maps, maps_jvp) and
     ``state_size`` (0: read from the states). numba resolves the bound names at compile time, as
     it does module globals, and caches the kernel on disk under ``name`` (``cache=False`` for user
-    row maps, compiled once per process). One copy of the step for every action: numba's inlining
-    of a function into each variant copied its 158 blocks with its whole scope, about 1 s of each
-    kernel's compile (numba issue 8989)."""
+    row maps, compiled once per process). One source for every kernel, not inlined: numba's inlining
+    of it into entry points written out per variant copied its 158 blocks, each with the whole scope,
+    about 1.5 s of every kernel's compile (numba issue 8989)."""
     at_x, drift, column, finish = STAGES[variant]
     act, gen, gen_jvp, dexpinv, dexpinv_d, dexp = operations
     names = dict(at_x=at_x, drift=drift, column=column, finish=finish, act=act, gen=gen, gen_jvp=gen_jvp,

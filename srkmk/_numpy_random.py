@@ -247,7 +247,7 @@ def standard_normals(states, out):
 def _standard_normals(states, out, words, signed_2p52, accepted, tile):
     """:func:`standard_normals` on its scratch: ``words`` (6, 64) uint64, the rows the lane's PCG64
     states (hi, lo, inc_hi, inc_lo), its draws and their signed bits, which ``signed_2p52`` (64,)
-    views as doubles; ``accepted`` (64,) bool and a tile (32 · 64,).
+    views as the doubles ±(2^52 + rabs); ``accepted`` (64,) bool and a tile (32 · 64,).
 
     Lanes of 64 paths draw their j-th normal together, branch-free so that the loop
     vectorises: the 52-bit uniform becomes a double by setting 2^52's exponent over it (exact,

@@ -183,7 +183,8 @@ class Stepper:
         if isinstance(maps, AffineMaps):  # across paths in SIMD lanes
             entry = _LANE_KERNELS[kernel, variant]
         else:  # user row maps, called path by path inside the lanes
-            entry = _lanes.row_kernel(variant, _row_operations(kernel, variant), _lanes.row_maps(maps.evaluate, maps.jvp))
+            maps_in_lanes = _lanes.row_maps(maps.evaluate, maps.jvp)
+            entry = _lanes.row_kernel(variant, _row_operations(kernel, variant), maps_in_lanes)
         tableau, plan = self.plan.kernel_data()
         # B_k/k!, k = 0..q, for the series (the closed form reads none)
         coefficients = np.array(_dexpinv_coefficients(q or 0))
