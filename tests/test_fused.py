@@ -7,6 +7,7 @@ propagated over 32 steps by flows with O(1) Lipschitz constants. We require 1e-1
 """
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -309,28 +310,41 @@ def test_advance_and_simulate_take_any_real_state_array(kind):
 
 
 def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
-    """Kernels compiled in the process and kernels loaded from the disk cache agree bit for bit."""
+    """Kernels compiled in the process and kernels loaded from the disk cache agree bit for bit; the
+    kernels compiled from one template with the same signature (se(3)* with the series, the closed
+    form and ambient) are cached apart, and a warm process loads each of them."""
     script = textwrap.dedent("""
-        import sys
+        import json, sys
         import numpy as np, srkmk as sk
+        from srkmk import _lanes, _lanes_matrix
         sys.path.insert(0, r"{tests}")
         from test_fused import _sym4
-        y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
+        solvers = [sk.Solver("SRIW1"), sk.Solver("SRIW1", q=None), sk.Solver("SRIW1", form="ambient")]
+        ys = [sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, s, n_paths=70, seed=5) for s in solvers]
         sym, Y0 = _sym4()  # and a kernel of srkmk._lanes_matrix
-        Y = sk.solve(sym, Y0, 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
-        np.save(r"{out}", np.concatenate([y.ravel(), Y.ravel()]))
+        ys.append(sk.solve(sym, Y0, 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5))
+        np.save(r"{out}", np.concatenate([y.ravel() for y in ys]))
+        kernels = [_lanes.ENTRY_POINTS["se3_dual", v] for v in ("series", "closed", "ambient")]
+        kernels.append(_lanes_matrix.ENTRY_POINTS["isospectral", "series"])
+        print(json.dumps([sum(k.stats.cache_hits.values()) for k in kernels]))
     """)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    results = []
+    results, hits = [], []
     for run in ("cold", "warm"):
         out = tmp_path / f"{run}.npy"
-        subprocess.run([sys.executable, "-c", script.format(out=out, tests=os.path.dirname(__file__))], check=True,
-                       env=env, timeout=600)
+        done = subprocess.run([sys.executable, "-c", script.format(out=out, tests=os.path.dirname(__file__))],
+                              check=True, env=env, timeout=600, capture_output=True, text=True)
         results.append(np.load(out))
-    here = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5)
+        hits.append(json.loads(done.stdout.strip().splitlines()[-1]))
+    assert hits == [[0, 0, 0, 0], [1, 1, 1, 1]]
+    here = [sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-6, s, n_paths=70, seed=5).ravel()
+            for s in (sk.Solver("SRIW1"), sk.Solver("SRIW1", q=None), sk.Solver("SRIW1", form="ambient"))]
     sym, Y0 = _sym4()
-    here = np.concatenate([here.ravel(), sk.solve(sym, Y0, 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5).ravel()])
-    assert np.array_equal(results[0], results[1]) and np.array_equal(results[0], here)
+    here.append(sk.solve(sym, Y0, 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5).ravel())
+    assert np.array_equal(results[0], results[1]) and np.array_equal(results[0], np.concatenate(here))
+    # the three se(3)* kernels differ, so a kernel loaded under another's name would show
+    auv = results[0][:3 * 70 * 6].reshape(3, -1)
+    assert all(np.abs(auv[i] - auv[j]).max() > 1e-9 for i, j in ((0, 1), (0, 2), (1, 2)))
 
 
 # --- the matrix actions (srkmk._lanes_matrix): exponential, dexp, invariants, flags ---------------
