@@ -774,6 +774,7 @@ def _aligned_zeros(shapes) -> list:
 _LIE = (_lie_at_x, _lie_drift, _lie_column, _lie_finish)
 _AMBIENT = (_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish)
 STAGES = {"series": _LIE, "closed": _LIE, "ambient": _AMBIENT}
+_CACHED_NAMES: set[str] = set()
 
 
 def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affine_maps, _affine_jvp),
@@ -786,6 +787,10 @@ def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affi
     row maps, compiled once per process). One source for every kernel, not inlined: numba's inlining
     of it into entry points written out per variant copied its 158 blocks, each with the whole scope,
     about 1.5 s of every kernel's compile (numba issue 8989)."""
+    if cache:  # numba's cache finds a kernel by its name: another kernel of the same name would be loaded
+        if name in _CACHED_NAMES:
+            raise RuntimeError(f"two cached lane kernels named {name!r}")
+        _CACHED_NAMES.add(name)
     at_x, drift, column, finish = STAGES[variant]
     act, gen, gen_jvp, dexpinv, dexpinv_d, dexp = operations
     names = dict(at_x=at_x, drift=drift, column=column, finish=finish, act=act, gen=gen, gen_jvp=gen_jvp,
