@@ -5,9 +5,9 @@ held component-major, ``(components, LANES)`` with the path index innermost and 
 every loop of every stage ends in a loop over the lane with a branch-free body, which LLVM
 compiles to packed AVX2 arithmetic. Each path's arithmetic is the same, operation for operation in
 IEEE arithmetic, whatever its lane and its place in it, so results do not depend on the chunking.
-The same kernel runs the built-in actions with affine maps (:data:`ENTRY_POINTS`, cached on
-disk) and with user row maps (:func:`row_maps`, compiled once per process); the matrix actions
-are in :mod:`srkmk._lanes_matrix`.
+One step, :func:`_advance`, compiled per action by :func:`lane_kernel`, runs the built-in actions
+with affine maps (:data:`ENTRY_POINTS`, cached on disk) and with user row maps (:func:`row_kernel`
+on :func:`row_maps`, compiled once per process); the matrix actions are in :mod:`srkmk._lanes_matrix`.
 
 No branch depends on a path inside a lane loop:
 
