@@ -802,7 +802,7 @@ def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affi
 
 
 #: The operations (act, gen, gen_jvp, dexp⁻¹, its derivative, dexp) of each built-in action of this
-#: module and variant, for the kernels of user row maps.
+#: module and variant (the ambient form reads the generators only, which the series variant holds).
 OPERATIONS = {
     ("so3_left", "series"): (_so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_series, _so3_dexpinv_d_series, _so3_dexp),
     ("so3_left", "closed"): (_so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_closed, _so3_dexpinv_d_closed, _so3_dexp),
@@ -811,13 +811,14 @@ OPERATIONS = {
     ("translation", "series"): (_tr_act, _tr_gen, _tr_gen_jvp, _tr_dexpinv, _tr_dexpinv_d, _tr_dexp),
 }
 OPERATIONS["translation", "closed"] = OPERATIONS["translation", "series"]
+for _action in ("so3_left", "se3_dual", "translation"):
+    OPERATIONS[_action, "ambient"] = OPERATIONS[_action, "series"]
 
 #: Cached lane kernels for the built-in actions with affine maps: (action, variant) -> kernel. The
 #: dimension of se(3)* is a compile-time constant, so LLVM unrolls the component loops around the
 #: lane loops; so(3) acts on R³ and on 3 × k matrices, whose size the states give.
 ENTRY_POINTS = {
-    (action, variant): lane_kernel(f"advance_{short}_{variant}", variant,
-                                   OPERATIONS[action, "series" if variant == "ambient" else variant], state_size=size)
+    (action, variant): lane_kernel(f"advance_{short}_{variant}", variant, OPERATIONS[action, variant], state_size=size)
     for action, short, size in (("so3_left", "so3", 0), ("se3_dual", "se3", 6), ("translation", "translation", 0))
     for variant in ("series", "closed", "ambient") if (action, variant) != ("translation", "closed")
 }

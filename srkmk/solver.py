@@ -139,11 +139,10 @@ _LANE_KERNELS = {**_lanes.ENTRY_POINTS, **_lanes_matrix.ENTRY_POINTS}
 
 
 def _row_operations(kernel: str, variant: str) -> tuple:
-    """The lane operations of a built-in action for the kernels of user row maps (the ambient form
-    reads the generators only, which the series variant holds)."""
+    """The lane operations of a built-in action for the kernels of user row maps."""
     if kernel in _lanes_matrix.OPERATIONS:
         return _lanes_matrix.OPERATIONS[kernel]
-    return _lanes.OPERATIONS[kernel, "series" if variant == "ambient" else variant]
+    return _lanes.OPERATIONS[kernel, variant]
 
 
 class Stepper:
