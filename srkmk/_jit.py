@@ -78,8 +78,8 @@ else:
 def jit(fn=None, *, cache: bool = True, refcount: bool = True):
     """Compile a kernel: ``nogil`` (threads run kernels in parallel) and cached on disk.
 
-    ``cache=False`` is for functions that receive other compiled functions as arguments
-    (numba cannot reuse their cache entries across processes). ``refcount=False`` compiles
+    ``cache=False`` is for kernels bound to a user's compiled functions (:func:`srkmk._lanes.row_kernel`;
+    numba cannot reuse their cache entries across processes). ``refcount=False`` compiles
     without numba's reference counting of arrays: the kernel may then not allocate, but its
     hot loop is free of the atomic increments that every array passed to a helper costs
     (about half the time of a fused step, and contention between threads).

@@ -5,8 +5,9 @@ paths are split into chunks nor on how time is split into blocks:
 
 * ``Generator(PCG64(SeedSequence(entropy, spawn_key=(..., p))))`` gives, on every fine step
   of length h, two standard normals per noise, z and ζ (drawn, bit for bit, by the compiled
-  port of numpy's seeding, PCG64 and ziggurat in :mod:`srkmk._numpy_random`, or by numpy
-  itself without numba), and (Kloeden & Platen 1992, Sec. 10.4)
+  port of numpy's seeding, PCG64 and ziggurat in :mod:`srkmk._numpy_random`; by numpy itself
+  without numba and for chunks of fewer than :data:`NUMPY_STREAMS_BELOW` paths), and
+  (Kloeden & Platen 1992, Sec. 10.4)
 
       ΔW = √h z,    I_(k,0) = ∫ (W_k(s) − W_k(t_n)) ds = (h/2) (ΔW_k + √h ζ_k / √3);
 
@@ -33,6 +34,11 @@ from . import levy
 
 
 _EMPTY3, _EMPTY4 = np.empty((0, 0, 0)), np.empty((0, 0, 0, 0))
+
+#: Chunks of fewer paths are seeded and drawn by numpy itself: the same numbers as the compiled
+#: port, which a solve of a path or two then need not compile (about 2 s on a cold cache), for at
+#: most 0.1 ms more per 1024 steps than the port (3 paths, one noise; a lane's step costs 9 ms).
+NUMPY_STREAMS_BELOW = 4
 
 
 def _given(x: np.ndarray | None, empty: np.ndarray) -> np.ndarray:
@@ -171,21 +177,28 @@ class BrownianPaths:
         root = self._root
         return np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + key)
 
+    @staticmethod
+    def _by_numpy(paths: range) -> bool:
+        """Whether numpy itself seeds and draws the streams of ``paths`` (see NUMPY_STREAMS_BELOW)."""
+        return not _jit.AVAILABLE or len(paths) < NUMPY_STREAMS_BELOW
+
     def _seed_words(self, paths: range, *key: int) -> np.ndarray:
         """``self._seed(p, *key).generate_state(4, np.uint64)`` for p in ``paths``: (paths, 4)."""
+        if self._by_numpy(paths):
+            return np.array([self._seed(p, *key).generate_state(4, np.uint64) for p in paths])
         return _numpy_random.child_words(self._root, paths, key)
 
     def _streams(self, paths: range):
-        """The paths' numpy streams ``Generator(PCG64(self._seed(p)))``: compiled, their PCG64
-        states (4, paths); without numba, the Generators themselves."""
-        if not _jit.AVAILABLE:
+        """The paths' numpy streams ``Generator(PCG64(self._seed(p)))``: the Generators themselves
+        (see :meth:`_by_numpy`), or, compiled, their PCG64 states (4, paths)."""
+        if self._by_numpy(paths):
             return [np.random.Generator(np.random.PCG64(self._seed(p))) for p in paths]
         return _numpy_random.pcg64_states(self._seed_words(paths), np.empty((4, len(paths)), np.uint64))
 
     @staticmethod
     def _fill(streams, z: np.ndarray) -> None:
         """z[k] ← the next z[k].size standard normals of stream k, as ``standard_normal(out=z[k])``."""
-        if not _jit.AVAILABLE:
+        if isinstance(streams, list):
             for k, stream in enumerate(streams):
                 stream.standard_normal(out=z[k])
             return

@@ -186,6 +186,23 @@ def test_paths_subrange_bitwise():
         assert np.array_equal(a[3:7], b)
 
 
+@pytest.mark.parametrize("levy_area", ["mr", "resampled"])
+def test_small_chunks_drawn_by_numpy_equal_the_compiled_port(levy_area):
+    """Chunks of fewer than NUMPY_STREAMS_BELOW paths are seeded and drawn by numpy itself, larger
+    ones by the compiled port: the same numbers, bit for bit, areas and coarse grids included."""
+    below = srkmk.brownian.NUMPY_STREAMS_BELOW
+    bp = BrownianPaths(n_paths=2 * below, n_noise=3, T=1.0, n_steps=16, seed=5, levy_area=levy_area)
+    assert bp._by_numpy(range(below - 1)) and bp._by_numpy(range(below)) == (not srkmk._jit.AVAILABLE)
+
+    def grids(paths):
+        (g,) = bp.blocks(paths, 16, (1, 4), I10=True)
+        return [getattr(g[f], key) for f in (1, 4) for key in ("dW", "I10", "area")]
+    whole = grids(range(2 * below))
+    for start, size in ((0, 1), (below + 1, 1), (2, below - 1), (below, below)):
+        for a, b in zip(whole, grids(range(start, start + size))):
+            assert np.array_equal(a[start:start + size], b)
+
+
 def test_paths_independent_of_n_paths():
     a = BrownianPaths(n_paths=4, n_noise=3, T=1.0, n_steps=8, seed=5).increments()
     b = BrownianPaths(n_paths=9, n_noise=3, T=1.0, n_steps=8, seed=5).increments()
