@@ -5,7 +5,7 @@ paths of the Euclidean norm. The order is the least-squares slope of log err aga
 log h; its uncertainty comes from a bootstrap over paths (resampling whole paths keeps
 the correlation between step sizes that the shared paths induce).
 
-The record, its table and plot and the rule that judges an order (:func:`srkmk.verdict`) are
+The record, its table and plot and the rule that judges an order (:func:`srkmk.studies.verdict`) are
 shared with the weak studies (:mod:`srkmk.studies`). A study judges a paper's claim only when
 asked to (``rule="claim"``); by default it compares each order with its tableau's
 (``rule="tableau"``: "consistent" or "inconsistent").
@@ -24,11 +24,9 @@ from .brownian import BrownianPaths
 from .integrate import simulate
 from .sde import ManifoldSDE
 from .solver import Solver
-from .studies import (ORDER_TOLERANCE, SchemeRecord, StudyRecord, check_levels, check_rule, fit_order, slopes,
-                      step_sizes, studies_table, verdict)
+from .studies import SchemeRecord, StudyRecord, check_levels, check_rule, fit_order, slopes, step_sizes
 
-__all__ = ["ORDER_TOLERANCE", "ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "fit_order",
-           "strong_convergence", "studies_table", "verdict"]
+__all__ = ["ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "strong_convergence"]
 
 
 def bootstrap_orders(dt: np.ndarray, path_errors: np.ndarray, n_bootstrap: int = 2000, seed=12345) -> np.ndarray:
@@ -82,7 +80,7 @@ class SchemeConvergence(SchemeRecord):
     form : {"srkmk", "ambient"}
         The solver's form (q applies to "srkmk" only).
     rule : {"tableau", "claim", "control"}
-        How :attr:`verdict` judges the order (:func:`srkmk.verdict`).
+        How :attr:`verdict` judges the order (:func:`srkmk.studies.verdict`).
     """
 
     label: str
@@ -206,7 +204,7 @@ def strong_convergence(
         Resamples for the order's uncertainty.
     rule : {"tableau", "claim", "control"}
         How each scheme's :attr:`~SchemeConvergence.verdict` judges its order
-        (:func:`srkmk.verdict`): ``"tableau"`` (the default) compares it with the tableau's order
+        (:func:`srkmk.studies.verdict`): ``"tableau"`` (the default) compares it with the tableau's order
         ("consistent"/"inconsistent"); pass ``"claim"`` only when a paper claims these orders for
         this problem ("reproduces"/"does not reproduce"), and ``"control"`` for a negative control.
     record_warnings : bool

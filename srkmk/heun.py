@@ -136,7 +136,7 @@ def heun_convergence(sde: ManifoldSDE, y0, T: float, levels, reference: Solver, 
     label : str, optional
         Default "Heun (renormalised)" or "Heun".
     rule : str
-        How the order is judged against ``claim`` (:func:`srkmk.verdict`); "claim" by default,
+        How the order is judged against ``claim`` (:func:`srkmk.studies.verdict`); "claim" by default,
         since ½ is the literature's order for Heun on non-commutative noise.
 
     Returns

@@ -197,7 +197,7 @@ class SchemeRecord:
         return format_order(self.order, self.order_ci)
 
     def claim_fields(self, claim=None) -> dict:
-        """The keyword arguments of :meth:`srkmk.Chapter.claim` for this order: ``paper`` (the
+        """The keyword arguments of :meth:`srkmk.book.Chapter.claim` for this order: ``paper`` (the
         claimed order, ``claim`` or else ``expected``), ``measured``, ``lo``, ``hi``,
         ``verdict`` and ``rule``."""
         claim = self.expected if claim is None else claim
@@ -220,7 +220,7 @@ class StudyRecord:
     it measured against, the Brownian paths (``n_paths``, ``seed``, ``levy_area``, ``n_terms``),
     ``T``, the ``levels`` ℓ of the steps Δ = T 2^-ℓ and its wall time.
 
-    ``table()`` and ``plot()`` report it; ``to_dict()`` records it for :func:`srkmk.save_json`.
+    ``table()`` and ``plot()`` report it; ``to_dict()`` records it for :func:`srkmk.book.save_json`.
     """
 
     schemes: dict

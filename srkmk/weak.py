@@ -58,7 +58,7 @@ class WeakConvergence(SchemeRecord):
     expected : float
         The scheme's weak order (its tableau's claim).
     rule : {"tableau", "claim", "control"}
-        How :attr:`verdict` judges the order (:func:`srkmk.verdict`).
+        How :attr:`verdict` judges the order (:func:`srkmk.studies.verdict`).
     """
 
     label: str
@@ -84,7 +84,7 @@ class WeakConvergence(SchemeRecord):
 class WeakStudy(StudyRecord):
     """The result of :func:`weak_convergence` or :func:`noise_free_study` (a
     :class:`srkmk.studies.StudyRecord`); ``table()`` and ``plot()`` report it, ``to_dict()``
-    records it (for :func:`srkmk.save_json`)."""
+    records it (for :func:`srkmk.book.save_json`)."""
 
     error_label = r"weak error $|E\,\varphi(y_\Delta(T)) - E\,\varphi(y(T))|$"
     order_label = "fitted weak order (hollow: not resolved)"
@@ -190,7 +190,7 @@ def weak_convergence(
     n_bootstrap : int
         Draws of the parametric bootstrap of the order's interval.
     rule : {"tableau", "claim", "control"}
-        How each scheme's verdict judges its order (:func:`srkmk.verdict`): ``"tableau"`` (the
+        How each scheme's verdict judges its order (:func:`srkmk.studies.verdict`): ``"tableau"`` (the
         default) against the tableau's weak order, "consistent" or "inconsistent"; pass
         ``"claim"`` when the orders are claimed in the literature for this problem.
 

@@ -369,7 +369,7 @@ def interval_text(measured: float, lo: float, hi: float) -> str:
 
 def expected_cells(row: dict) -> list[str]:
     """The five cells the reproduction page must show for one claims.json row (claim, paper,
-    measured, verdict, set-up), written out here independently of srkmk.records."""
+    measured, verdict, set-up), written out here independently of srkmk.book.records."""
     def plain(value):
         return "—" if value is None else (value if isinstance(value, str) else f"{value:g}")
 

@@ -79,7 +79,7 @@ def _sym4():
 MANIFOLDS = {
     "AUV on se(3)*": lambda: (sk.auv_sde(), sk.auv_initial_value()),
     "AUV m=2": lambda: (sk.auv_sde(sk.auv_parameters(2)), sk.auv_initial_value()),
-    "S^2 m=3": lambda: (sk.sphere_sde(1.0, 0.8), np.array([0.6, 0.0, 0.8])),
+    "S^2 m=3": lambda: (sk.models.sphere_sde(1.0, 0.8), np.array([0.6, 0.0, 0.8])),
     "SO(3) m=1": lambda: _so3_affine(1),
     "SO(3) m=3": lambda: _so3_affine(3),
     "R^4 m=1": lambda: _rn_affine(1),
@@ -195,13 +195,13 @@ def test_no_jit_fallback_runs_and_agrees(tmp_path):
         from srkmk import _jit
         assert not _jit.AVAILABLE
         y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
-        z = sk.solve(sk.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
+        z = sk.solve(sk.models.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
         np.save(r"{out}", np.concatenate([y.ravel(), z.ravel()]))
     """).format(out=tmp_path / "nojit.npy")
     env = dict(os.environ, SRKMK_DISABLE_JIT="1")
     subprocess.run([sys.executable, "-c", script], check=True, env=env, timeout=600)
     y = sk.solve(sk.auv_sde(), sk.auv_initial_value(), 0.25, 2.0**-4, sk.Solver("SRIW1"), n_paths=3, seed=7)
-    z = sk.solve(sk.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
+    z = sk.solve(sk.models.sphere_sde(), np.array([0.0, 0.0, 1.0]), 0.25, 2.0**-4, sk.Solver("SRI2"), n_paths=3, seed=7)
     np.testing.assert_allclose(np.load(tmp_path / "nojit.npy"), np.concatenate([y.ravel(), z.ravel()]),
                                rtol=0, atol=1e-13)
 

@@ -212,7 +212,7 @@ def test_results_do_not_depend_on_the_block_size(monkeypatch, n_noise, budget):
         sde, y0 = sk.auv_sde(), sk.auv_initial_value()
         runs = [(Solver("SRIW1"), 64), (Solver("SRI2"), 16), (Solver("SRIW1", form="ambient"), 4)]
     else:
-        sde, y0 = sk.sphere_sde(1.0, 0.8), np.array([0.0, 0.0, 1.0])
+        sde, y0 = sk.models.sphere_sde(1.0, 0.8), np.array([0.0, 0.0, 1.0])
         runs = [(Solver("SRI2"), 64), (Solver("SRI2"), 8)]
     path = BrownianPaths(70, n_noise, 1.0, 64, seed=3)
     results, blocks = [], []

@@ -56,11 +56,11 @@ def test_equilibrium_matches_the_langevin_function(out):
     xis = [r["xi"] for r in rows]
     assert len(set(xis)) >= 5 and min(xis) <= 0.5 + 1e-12 and max(xis) >= 10 - 1e-12
     for r in rows:
-        exact = sk.langevin(r["xi"])
+        exact = sk.models.langevin(r["xi"])
         assert r["langevin"] == exact
         assert 0 < r["half_width"] < 0.05, r
         assert abs(r["mean"] - exact) <= 3 * r["half_width"], r
-        assert sk.llg_xi(data["alpha"], data["field"], r["sigma"]) == pytest.approx(r["xi"], rel=1e-12)
+        assert sk.models.llg_xi(data["alpha"], data["field"], r["sigma"]) == pytest.approx(r["xi"], rel=1e-12)
 
 
 def test_bias_is_measured(out):

@@ -41,6 +41,7 @@ import numpy as np
 import pytest
 
 import srkmk as sk
+import srkmk.book as skb
 from conftest import read_json
 
 NAME = "06_several_noises"
@@ -69,7 +70,7 @@ def test_outputs_exist(out):
 
 
 def test_every_figure_has_its_numbers(out, conv):
-    """Each figure's JSON beside it (sk.save_figure) holds the numbers the figure shows."""
+    """Each figure's JSON beside it (skb.save_figure) holds the numbers the figure shows."""
     for figure in ("orders", "controls", "area_cost"):
         assert (out / f"{figure}.png").is_file() and (out / f"{figure}.json").is_file(), figure
     assert read_json(out, "orders.json") == conv["orders"]

@@ -127,7 +127,7 @@ def test_uncorrected_errors_plateau(ito):
 def test_every_verdict_is_recorded_for_the_reproduction_page(out, ito):
     """Six orders, each judged against the paper's claim (rule "claim"), are in claims.json
     with the study's order, interval and verdict; the chapter's cost is recorded too."""
-    from srkmk import verdict
+    from srkmk.studies import verdict
 
     claims = read_json(out, "claims.json")["claims"]
     assert len(claims) == len(ito["schemes"]) == 6

@@ -89,7 +89,7 @@ def test_gsrk15_q1_loses_order(result):
 def test_every_verdict_is_recorded_for_the_reproduction_page(result, run_notebook):
     """Twelve orders in claims.json: Theorem 3.2's claim (rule "claim") where q ≥ 2γ − 2 or the
     closed form, the tableau's order (rule "tableau") for gSRK1.5 with q = 0."""
-    from srkmk import verdict
+    from srkmk.studies import verdict
 
     claims = read_json(run_notebook("02_truncation"), "claims.json")["claims"]
     assert len(claims) == len(result["schemes"]) == 12

@@ -42,7 +42,8 @@ import pytest
 from scipy.linalg import expm
 
 import srkmk as sk
-from srkmk.convergence import verdict
+import srkmk.book as skb
+from srkmk.studies import verdict
 from srkmk.weak import RESOLUTION, quadrature_mean
 
 from conftest import PARAMS, read_json
@@ -69,7 +70,7 @@ def _params():
 
 
 def test_outputs_exist(out):
-    """Every figure is saved with the numbers it shows (sk.save_figure), plus the record."""
+    """Every figure is saved with the numbers it shows (skb.save_figure), plus the record."""
     for name in ("so3_monte_carlo", "so3_quadrature", "one_step_slopes", "so3_three_noises",
                  "auv_weak"):
         for ext in (".png", ".json"):

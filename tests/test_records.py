@@ -1,34 +1,55 @@
-"""The chapter records behind the reproduction page (srkmk.records): what a chapter writes,
+"""The chapter records behind the reproduction page (srkmk.book.records): what a chapter writes,
 what the page reads back and renders, and the errors for bad input."""
 from __future__ import annotations
 
 import json
+import os
+import time
+from pathlib import Path
 
 import pytest
 
 import srkmk as sk
-from srkmk import records
+from srkmk import _jit
+import srkmk.book as skb
+from srkmk.book import records
 
 
 def chapter_with_claims(folder):
-    chapter = sk.Chapter("05_underwater_vehicle", folder / "05_underwater_vehicle", title="The AUV")
-    chapter.claim("gEM strong order", "1000 paths", sk.verdict([0.497, 0.522], 0.5), paper=0.5,
+    chapter = skb.Chapter("05_underwater_vehicle", folder / "05_underwater_vehicle", title="The AUV")
+    chapter.claim("gEM strong order", "1000 paths", skb.verdict([0.497, 0.522], 0.5), paper=0.5,
                   measured=0.51, lo=0.497, hi=0.522)
-    chapter.claim("control: $A = 0$", "400 paths", sk.verdict([0.65, 0.72], None, rule="control"),
+    chapter.claim("control: $A = 0$", "400 paths", skb.verdict([0.65, 0.72], None, rule="control"),
                   measured=0.68, lo=0.65, hi=0.72, rule="control", paper="$\\le 1/2$")
     chapter.claim("gSRK1 keeps $C_1$", "one path", "reproduces", measured=8.0e-15, rule="bound",
                   paper="to rounding")
     return chapter
 
 
+def cpu_model() -> str:
+    """The first "model name" of /proc/cpuinfo, read here apart from srkmk."""
+    names = [line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+             if line.startswith("model name")]
+    return names[0]
+
+
 def test_chapter_writes_claims_and_cost(tmp_path):
+    started, start = time.gmtime(), time.perf_counter()
     chapter = chapter_with_claims(tmp_path)
+    time.sleep(0.05)  # the chapter's work: the clock must count it
     cost = chapter.finish()
+    elapsed, ended = time.perf_counter() - start, time.gmtime()
     folder = tmp_path / "05_underwater_vehicle"
     claims = json.loads((folder / "claims.json").read_text())
     assert claims == {"chapter": "05_underwater_vehicle", "title": "The AUV", "claims": chapter.claims}
     assert json.loads((folder / "cost.json").read_text()) == cost
-    assert cost["wall_seconds"] >= 0 and cost["cores"] >= 1 and cost["numba_cache"] in ("cold", "warm", "disabled")
+    # the wall time of the chapter, from its creation to finish (seconds, not ms or minutes)
+    assert 0.05 <= cost["wall_seconds"] <= elapsed, (cost["wall_seconds"], elapsed)
+    assert cost["cpu"] == cpu_model() and cost["cores"] == len(os.sched_getaffinity(0)), cost
+    assert len(cost["load"]) == 3 and cost["load"][0] == pytest.approx(os.getloadavg()[0], abs=1.0), cost
+    assert cost["numba_cache"] == _jit.cache_state()
+    stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", started), time.strftime("%Y-%m-%dT%H:%M:%SZ", ended)
+    assert stamp[0] <= cost["finished"] <= stamp[1], (cost["finished"], stamp)
     (read,) = records.read_chapters(tmp_path)
     assert read["claims"] == chapter.claims and read["cost"] == cost
 
@@ -52,9 +73,9 @@ def test_tables_render_every_row(tmp_path):
 
 
 def test_bad_input(tmp_path):
-    chapter = sk.Chapter("x", tmp_path / "x")
+    chapter = skb.Chapter("x", tmp_path / "x")
     with pytest.raises(ValueError, match="`name`"):
-        sk.Chapter("", tmp_path)
+        skb.Chapter("", tmp_path)
     with pytest.raises(ValueError, match="`verdict`"):
         chapter.claim("gEM", "set-up", "consistent", measured=0.5, lo=0.4, hi=0.6)  # not a word of "claim"
     with pytest.raises(ValueError, match="`rule`"):
@@ -68,7 +89,7 @@ def test_bad_input(tmp_path):
     with pytest.raises(ValueError, match="`measured`"):
         chapter.claim("C_1", "set-up", "reproduces", measured=float("nan"), rule="bound")
     with pytest.raises(ValueError, match="reserved"):
-        sk.save_json(tmp_path, "cost", {})
+        skb.save_json(tmp_path, "cost", {})
     with pytest.raises(ValueError, match="`outputs_root`"):
         records.read_chapters(tmp_path / "missing")
     assert chapter.claims == []

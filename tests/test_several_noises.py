@@ -67,7 +67,7 @@ def test_linear_sde_negative_controls_fall_to_one_half(linear_orders, control):
 
 @pytest.fixture(scope="module")
 def sphere_orders():
-    sde, x0 = sk.sphere_sde(1.0, 0.8), np.array([1.0, 0.0, 0.0])
+    sde, x0 = sk.models.sphere_sde(1.0, 0.8), np.array([1.0, 0.0, 0.0])
     solvers = {"gSRK1": sk.Solver("SRI2"), "gSRK1 q=0": sk.Solver("SRI2", q=0), "gEM": sk.Solver("EM")}
     reference = sk.Solver("SRI2", form="ambient")
     return {method: orders(sde, x0, solvers, reference, method)[0] for method in ("mr", "commutative")}
@@ -89,7 +89,7 @@ def test_srkmk_needs_q_one_with_several_noises(sphere_orders):
 
 def test_invariants_to_rounding_with_three_noises():
     n_steps, seed = 2**10, 5
-    sphere = sk.simulate(sk.sphere_sde(1.0, 0.8), np.array([0.0, 0.6, 0.8]), [(sk.Solver("SRI2"), n_steps)],
+    sphere = sk.simulate(sk.models.sphere_sde(1.0, 0.8), np.array([0.0, 0.6, 0.8]), [(sk.Solver("SRI2"), n_steps)],
                          sk.BrownianPaths(4, 3, 1.0, n_steps, seed), save_trajectory=True)[0]
     assert np.abs(np.linalg.norm(sphere, axis=-1) - 1.0).max() <= 1e-12
     rng = np.random.default_rng(2)

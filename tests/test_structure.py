@@ -146,3 +146,37 @@ def test_readme_layout_table_matches_the_tree():
     modules = {str(p.relative_to(PACKAGE.parent)) for p in PACKAGE.glob("*.py")} - {"srkmk/__init__.py"}
     unnamed = sorted(m for m in modules if m not in named and "srkmk/models/" not in m)
     assert not unnamed, f"README's 'What is where' does not name {unnamed}"
+
+
+#: The integrator's own subpackages; everything else under srkmk/ is the core.
+NOT_CORE = ("srkmk.book", "srkmk.bench")
+
+
+def importers_of(package: str, graph: dict) -> list[str]:
+    """The core modules whose module-level or deferred imports reach into ``package``."""
+    return sorted(m for m, names in graph.items() if not m.startswith(NOT_CORE)
+                  and any(n == package or n.startswith(package + ".") for n in names))
+
+
+def test_the_core_does_not_import_the_book_or_the_benchmark():
+    graph = {m: imports(m)[0] | {name for _, name in imports(m)[1]} for m in module_names()}
+    for package in NOT_CORE:
+        assert package in graph, f"{package} is missing"
+        offenders = importers_of(package, graph)
+        assert not offenders, f"the core imports {package}: {offenders}"
+
+
+def test_the_core_check_can_fail():
+    graph = {"srkmk.solver": {"srkmk.book.records"}, "srkmk.book.records": {"srkmk.studies"}}
+    assert importers_of("srkmk.book", graph) == ["srkmk.solver"]
+
+
+def test_the_flat_namespace_is_the_integrator():
+    import srkmk
+    import srkmk.book
+    import srkmk.models
+
+    assert not set(srkmk.__all__) & set(srkmk.book.__all__), "book machinery in the flat namespace"
+    moved = set(srkmk.models.__all__) - {n for n in srkmk.models.__all__ if n.startswith(("auv_", "AUV"))}
+    assert not moved & set(srkmk.__all__), "a model other than the paper's AUV in the flat namespace"
+    assert all(hasattr(srkmk, name) for name in srkmk.__all__)

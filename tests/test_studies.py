@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 import srkmk as sk
+import srkmk.book as skb
 from srkmk.ensemble import Statistics
 from srkmk.levy import i10
 from srkmk.studies import CONTROL_CEILING, ORDER_TOLERANCE, RULES, local_slopes
@@ -22,23 +23,23 @@ from srkmk.weak import gauss_hermite_increments
     ([1.05, 1.15], 1.0, "tableau", "inconclusive"),
 ])
 def test_verdict_rules(ci, claim, rule, expected):
-    assert sk.verdict(ci, claim, rule=rule) == expected
+    assert skb.verdict(ci, claim, rule=rule) == expected
     assert expected in RULES[rule]
 
 
 def test_control_ceiling_is_one_half_plus_the_tolerance():
     edge = CONTROL_CEILING + ORDER_TOLERANCE
-    assert sk.verdict([0.2, edge], None, rule="control") == "control holds"
-    assert sk.verdict([edge + 1e-9, 1.0], None, rule="control") == "control fails"
+    assert skb.verdict([0.2, edge], None, rule="control") == "control holds"
+    assert skb.verdict([edge + 1e-9, 1.0], None, rule="control") == "control fails"
 
 
 def test_default_rule_is_the_paper_claim_rule():
-    assert sk.verdict([0.95, 1.05], 1.0) == "reproduces"
+    assert skb.verdict([0.95, 1.05], 1.0) == "reproduces"
 
 
 def test_format_order_is_three_decimals():
-    assert sk.format_order(0.7123, [0.5614, 0.8957]) == "0.712 [0.561, 0.896]"
-    assert sk.format_order(None, None) == "not resolved"
+    assert skb.format_order(0.7123, [0.5614, 0.8957]) == "0.712 [0.561, 0.896]"
+    assert skb.format_order(None, None) == "not resolved"
 
 
 def _strong(rule):
@@ -73,7 +74,7 @@ def test_noise_free_study_fits_the_finer_half_and_brackets_with_the_last_local_s
     assert res.order == pytest.approx(sk.fit_order(dt[3:], err[3:]))
     assert res.order_ci == sorted([res.order, float(local_slopes(dt, err)[-1])])
     assert all(res.resolved) and study.n_paths == 0
-    assert res.verdict == sk.verdict(res.order_ci, 2.0)
+    assert res.verdict == skb.verdict(res.order_ci, 2.0)
 
 
 def _constant_so3():

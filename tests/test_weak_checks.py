@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import srkmk as sk
-from srkmk import scaling
-from srkmk import weak_checks as wc
+from srkmk.book import scaling
+from srkmk.book import weak_checks as wc
 
 
 def _so3():

@@ -1,4 +1,4 @@
-"""The fair numpy baselines and the work–precision measurement (srkmk.baselines, srkmk.workprecision).
+"""The fair numpy baselines and the work–precision measurement (srkmk.bench.baselines, srkmk.book.workprecision).
 
 * The baselines are Rößler's SRI schemes in plain numpy, component-major. They are the same
   schemes as srkmk's ``form="ambient"`` on the same ambient coefficients, so on the same paths
@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 import srkmk as sk
-from srkmk import baselines
-from srkmk import workprecision as wp
-from srkmk.workprecision import (REFERENCE_MARGIN, Method, numpy_path, so3_weak_problem,
+from srkmk.bench import baselines
+from srkmk.book import workprecision as wp
+from srkmk.book.workprecision import (REFERENCE_MARGIN, Method, numpy_path, so3_weak_problem,
                                  _ambient_quadrature_mean)
 
 AUV_SCHEMES = ("EM", "SRI2", "SRIW1")
@@ -44,7 +44,7 @@ def test_auv_baseline_equals_srkmk_ambient_on_shared_paths(scheme):
 
 @pytest.mark.parametrize("scheme", SPHERE_SCHEMES)
 def test_sphere_baseline_equals_srkmk_ambient_on_shared_paths(scheme):
-    sde, x0 = sk.sphere_sde(1.0, 0.8), np.array([0.0, 0.0, 1.0])
+    sde, x0 = sk.models.sphere_sde(1.0, 0.8), np.array([0.0, 0.0, 1.0])
     paths = sk.BrownianPaths(29, 3, 1.0, 2**8, seed=12)
     ours = sk.simulate(sde, x0, [(sk.Solver(scheme, form="ambient"), 2**6)], paths)[0]
     data = baselines.component_major(paths.increments(factor=4))
@@ -65,7 +65,7 @@ def test_baseline_fields_are_the_sdes_ambient_coefficients():
     assert np.allclose(diffusion(y.T.copy()).T, sde.ambient_diffusion(y)[..., 0], rtol=1e-12, atol=1e-14)
     x = rng.standard_normal((5, 3))
     drift3, column3 = baselines.sphere_fields(0.7, 1.3, (1.0, 2.0, 2.0))
-    sph = sk.sphere_sde(0.7, 1.3, (1.0, 2.0, 2.0))
+    sph = sk.models.sphere_sde(0.7, 1.3, (1.0, 2.0, 2.0))
     assert np.allclose(drift3(x.T.copy()).T, sph.ambient_drift(x), rtol=1e-10, atol=1e-12)
     for k in range(3):
         assert np.allclose(column3(k, x.T.copy()).T, sph.ambient_column(k, x), rtol=1e-12, atol=1e-14)

@@ -15,8 +15,8 @@ import platform
 import time
 from pathlib import Path
 
-from . import _jit
-from .studies import RULES, format_order
+from .. import _jit
+from ..studies import RULES, format_order
 
 
 def _target(directory, name, argument: str = "directory") -> str:
@@ -38,7 +38,7 @@ def save_json(directory, name: str, data) -> str:
 
     ``name`` may not be one of :data:`RESERVED_NAMES`, which hold the chapter's record."""
     if name in RESERVED_NAMES:
-        raise ValueError(f"`name` {name!r} is reserved for the chapter's record (srkmk.Chapter writes "
+        raise ValueError(f"`name` {name!r} is reserved for the chapter's record (srkmk.book.Chapter writes "
                          f"{', '.join(n + '.json' for n in RESERVED_NAMES)}); choose another, e.g. 'area_{name}'.")
     return _write_json(directory, name, data)
 
@@ -67,7 +67,7 @@ def save_figure(fig, directory, name: str, data) -> str:
 #: Verdicts that say a claim failed; the reproduction page prints them in bold.
 NEGATIVE_VERDICTS = frozenset(words[1] for words in RULES.values())
 
-#: The rules a claim may be judged by: those of :func:`srkmk.verdict` (orders) and "bound", a
+#: The rules a claim may be judged by: those of :func:`srkmk.studies.verdict` (orders) and "bound", a
 #: measured size against a stated bound (e.g. a Casimir kept to rounding, at most 1e-12).
 CLAIM_RULES = (*RULES, "bound")
 
@@ -114,7 +114,7 @@ class Chapter:
         setup : str
             The set-up it was measured in, e.g. ``"1000 paths, $\\Delta = 2^{-7}\\dots2^{-14}$"``.
         verdict : str
-            The computed verdict (:func:`srkmk.verdict`, or a comparison with a bound), never
+            The computed verdict (:func:`srkmk.studies.verdict`, or a comparison with a bound), never
             typed by hand. For an order rule it must be one of that rule's words.
         paper : float or str, optional
             The paper's value (or the tableau's order), if there is one.
@@ -122,7 +122,7 @@ class Chapter:
             The measured value; ``lo`` and ``hi`` its interval (orders: the 95% interval).
         rule : str
             Which rule gave the verdict: ``"claim"``, ``"control"``, ``"tableau"`` (the rules of
-            :func:`srkmk.verdict`) or ``"bound"``.
+            :func:`srkmk.studies.verdict`) or ``"bound"``.
 
         Text may not contain "|", which would end a table cell: write ``\\lvert x\\rvert``.
         """
@@ -143,7 +143,7 @@ class Chapter:
             raise ValueError(f"`rule` must be one of {list(CLAIM_RULES)}, got {rule!r}.")
         if rule in RULES and verdict not in RULES[rule]:
             raise ValueError(f"`verdict` must be one of {list(RULES[rule])} under rule {rule!r}, got {verdict!r}; "
-                             "compute it with srkmk.verdict(order_ci, claim, rule=rule).")
+                             "compute it with srkmk.studies.verdict(order_ci, claim, rule=rule).")
         row = {"claim": claim, "setup": setup, "paper": number("paper", paper), "measured": number("measured", measured),
                "lo": number("lo", lo), "hi": number("hi", hi), "verdict": verdict, "rule": rule}
         if (row["lo"] is None) != (row["hi"] is None):
@@ -221,7 +221,7 @@ def read_chapters(outputs_root) -> list[dict]:
 
 
 def measured_text(row: dict) -> str:
-    """The measured cell of a claim row: an order with its interval (:func:`srkmk.format_order`),
+    """The measured cell of a claim row: an order with its interval (:func:`srkmk.studies.format_order`),
     a size in scientific notation (rule "bound"), a number, or the chapter's own text."""
     measured, lo, hi = row["measured"], row["lo"], row["hi"]
     if measured is None:

@@ -21,13 +21,13 @@ import time
 
 import numpy as np
 
-from . import _validation as check
-from .ensemble import expectation
-from .sde import ManifoldSDE
-from .solver import Solver
-from .sri import sri_step
-from .studies import local_slopes
-from .weak import gauss_hermite, gauss_hermite_increments, quadrature_mean
+from .. import _validation as check
+from ..ensemble import expectation
+from ..sde import ManifoldSDE
+from ..solver import Solver
+from ..sri import sri_step
+from ..studies import local_slopes
+from ..weak import gauss_hermite, gauss_hermite_increments, quadrature_mean
 
 #: One-step errors below this are the rounding of the 1600-node sums, not the scheme.
 ROUNDING_FLOOR = 1e-12

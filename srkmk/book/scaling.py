@@ -14,7 +14,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from . import _validation as check
+from .. import _validation as check
 from .records import load_average, machine
 
 

@@ -21,7 +21,7 @@
 
 The methods (:func:`work_precision_methods`): srkmk's SRKMK and ambient solvers on the compiled path,
 the same solver on the vectorised numpy path, and the fair numpy baseline of
-:mod:`srkmk.baselines`. The numpy path runs in the same process: an SDE built from the same
+:mod:`srkmk.bench.baselines`. The numpy path runs in the same process: an SDE built from the same
 action and maps but without their compiled form (``ManifoldSDE(action, f0, f, f_jvp)``) makes the
 driver use its numpy step (:func:`numpy_path`). Its Brownian increments are still drawn by the
 compiled generator, so it measures the step, not the sampling; ``SRKMK_DISABLE_JIT=1`` would make
@@ -35,7 +35,7 @@ estimating E φ at step Δ is that of N(Δ) = ⌈(3 · 1.96 σ / b(Δ))²⌉ pat
 Monte Carlo half-width a third of the bias. The total error is then at most 4/3 b(Δ), and the
 cheapest point with b(Δ) ≤ ε is tabulated per ε.
 
-Absolute times are this machine's (:func:`srkmk.machine` is recorded with every study);
+Absolute times are this machine's (:func:`srkmk.book.machine` is recorded with every study);
 ratios travel better.
 """
 from __future__ import annotations
@@ -47,20 +47,20 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from . import _validation as check
-from .actions import left_multiplication
-from .ensemble import expectation
-from .lie import so3
-from . import baselines
-from .brownian import BrownianPaths, Increments
-from .integrate import simulate
-from .models.auv import auv_initial_value, auv_sde
-from .models.sphere import sphere_sde
+from .. import _validation as check
+from ..actions import left_multiplication
+from ..ensemble import expectation
+from ..lie import so3
+from ..bench import baselines
+from ..brownian import BrownianPaths, Increments
+from ..integrate import simulate
+from ..models.auv import auv_initial_value, auv_sde
+from ..models.sphere import sphere_sde
 from .records import load_average, machine
-from .sde import ManifoldSDE
-from .solver import Solver
-from .studies import check_levels
-from .weak import quadrature_mean
+from ..sde import ManifoldSDE
+from ..solver import Solver
+from ..studies import check_levels
+from ..weak import quadrature_mean
 
 #: A target ε is resolved when the reference's estimated error is at most this fraction of ε.
 REFERENCE_MARGIN = 0.1
@@ -87,7 +87,7 @@ class Method:
         (the baseline is always ambient).
     path : {"compiled", "numpy", "baseline"}
         srkmk's compiled kernel, srkmk's vectorised numpy step, or the numpy baseline of
-        :mod:`srkmk.baselines`.
+        :mod:`srkmk.bench.baselines`.
     min_level, max_level : int, optional
         Steps Δ = T 2^-ℓ outside [min_level, max_level] are not run (an ambient scheme that
         blows up at coarse steps; a numpy path too slow at fine ones).
@@ -124,7 +124,7 @@ class Method:
 class Problem:
     """A test problem: the SDE, its initial value and final time, and the baseline's fields.
 
-    ``fields`` are the ambient coefficients, component-major, for :mod:`srkmk.baselines`:
+    ``fields`` are the ambient coefficients, component-major, for :mod:`srkmk.bench.baselines`:
     (drift, diffusion) for m = 1 and (drift, column) for m > 1.
     """
 
@@ -345,7 +345,7 @@ class WorkPrecision:
     ``cheapest`` holds one row per target ε: ``{"eps", "resolved", "label", "level", "dt",
     "error", "seconds", "runner_up", "runner_up_seconds"}`` (label None when no measured point
     reaches ε or the reference does not resolve it). ``to_dict()`` records everything for
-    :func:`srkmk.save_json`; ``table()`` renders ``cheapest`` as Markdown; ``plot()`` draws error
+    :func:`srkmk.book.save_json`; ``table()`` renders ``cheapest`` as Markdown; ``plot()`` draws error
     against time.
     """
 
@@ -550,7 +550,7 @@ def strong_work_precision(problem: Problem, methods: Sequence[Method], levels, r
     WorkPrecision
         Times in seconds (wall, one core), errors in the state's Euclidean norm.
     """
-    check.instance("problem", problem, Problem, "srkmk.workprecision.auv_problem()")
+    check.instance("problem", problem, Problem, "srkmk.book.workprecision.auv_problem()")
     methods = list(methods)
     if not methods or not all(isinstance(m, Method) for m in methods):
         raise ValueError(f"`methods` must be a non-empty sequence of Method, got {methods!r}.")
