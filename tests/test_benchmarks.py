@@ -1,11 +1,11 @@
 """The numpy baselines of the benchmark solve the same equation with the same scheme as srkmk:
 on the same increments they agree with srkmk's ambient solvers to rounding. (The benchmark
-itself is run with ``python -m srkmk.benchmarks``; no timing is asserted here.)"""
+itself is run with ``python -m srkmk.bench``; no timing is asserted here.)"""
 import numpy as np
 import pytest
 
 import srkmk as sk
-from srkmk.benchmarks import numpy_auv
+from srkmk.bench.__main__ import numpy_auv
 
 
 @pytest.mark.parametrize("scheme", ["EM", "SRI2", "SRIW1"])
@@ -21,9 +21,9 @@ def test_numpy_baseline_is_the_same_scheme(scheme):
 
 
 def test_the_benchmark_runs_end_to_end_at_a_tiny_size(capsys):
-    # every default section of `python -m srkmk.benchmarks` runs (a renamed name fails here, not
+    # every default section of `python -m srkmk.bench` runs (a renamed name fails here, not
     # in a user's hands); no timing is asserted
-    from srkmk import benchmarks
+    from srkmk.bench import __main__ as benchmarks
 
     benchmarks.main(["--quick", "--paths", "64", "--level", "6"])
     out = capsys.readouterr().out

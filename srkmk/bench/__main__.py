@@ -41,20 +41,21 @@ import tracemalloc
 
 import numpy as np
 
-from . import _flops, _jit, baselines
-from ._lanes import LANES
-from .actions import isospectral, left_multiplication
-from .brownian import BrownianPaths
-from .convergence import strong_convergence
-from .ensemble import expectation
-from .integrate import plan_task, simulate
-from .levy import i10
-from .lie import so
-from .models.auv import AUVParameters, auv_initial_value, auv_sde
-from .sde import ManifoldSDE
-from .solver import Solver
-from .workprecision import auv_problem, strong_work_precision, work_precision_methods
-from .models.sphere import sphere_sde
+from .. import _jit
+from . import baselines, flops as _flops
+from .._lanes import LANES
+from ..actions import isospectral, left_multiplication
+from ..brownian import BrownianPaths
+from ..convergence import strong_convergence
+from ..ensemble import expectation
+from ..integrate import plan_task, simulate
+from ..levy import i10
+from ..lie import so
+from ..models.auv import AUVParameters, auv_initial_value, auv_sde
+from ..sde import ManifoldSDE
+from ..solver import Solver
+from ..book.workprecision import auv_problem, strong_work_precision, work_precision_methods
+from ..models.sphere import sphere_sde
 
 SRKMK = {"gEM": Solver("EM"), "gSRK1": Solver("SRI2"), "gSRK1.5": Solver("SRIW1")}
 BASELINE = {"gEM": "EM", "gSRK1": "SRI2", "gSRK1.5": "SRIW1"}

@@ -28,11 +28,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from . import _validation as check
-from .brownian import Increments
-from .models.auv import AUVParameters
-from .models.sphere import sphere_parameters
-from .tableaux import get_scheme
+from .. import _validation as check
+from ..brownian import Increments
+from ..models.auv import AUVParameters
+from ..models.sphere import sphere_parameters
+from ..tableaux import get_scheme
 
 
 # --- increments -------------------------------------------------------------------------------

@@ -22,10 +22,10 @@ import types
 
 import numpy as np
 
-from . import _jit, _lanes
-from .brownian import BrownianPaths
-from .models.auv import auv_initial_value, auv_sde
-from .solver import _EMPTY3, _EMPTY4, Solver, Stepper
+from .. import _jit, _lanes
+from ..brownian import BrownianPaths
+from ..models.auv import auv_initial_value, auv_sde
+from ..solver import _EMPTY3, _EMPTY4, Solver, Stepper
 
 
 class Counted(float):
@@ -108,7 +108,7 @@ def _count_in_this_process(scheme: str, form: str, q) -> dict:
 def count(scheme: str, form: str = "srkmk", q="default") -> dict:
     """Flops per path-step of the AUV kernel of ``Solver(scheme, form=form, q=q)``, counted in a
     subprocess (module docstring): ``{"flops": ..., "sqrt": ...}``."""
-    code = (f"import json; from srkmk._flops import _count_in_this_process as c; "
+    code = (f"import json; from srkmk.bench.flops import _count_in_this_process as c; "
             f"print(json.dumps(c({scheme!r}, {form!r}, {q!r})))")
     env = dict(os.environ, SRKMK_DISABLE_JIT="1")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
