@@ -101,8 +101,8 @@ def helper(fn):
     results are bit-identical across processes, whatever their caches held.
 
     Helpers are called from compiled code only, so they are compiled without the wrappers that
-    let Python call a function (numba's CPython and C wrappers): those took about a sixth of a
-    cold first solve. Called from Python, a helper raises TypeError; :func:`python_callable`
+    let Python call a function (numba's CPython and C wrappers), which would only add to the
+    compile time of a cold first solve. Called from Python, a helper raises TypeError; :func:`python_callable`
     compiles it with them.
     """
     if not AVAILABLE:

@@ -752,9 +752,8 @@ def workspace(srkmk: bool, d: int, D: int, m: int, s: int, matrix_size: int = 1)
 def _aligned_zeros(shapes) -> list:
     """Zero arrays of the (shape, dtype) pairs, dtype np.float64 or np.int64, carved from one buffer
     so that each starts on a 64-byte cache line (numpy aligns small arrays to 16 bytes only). The
-    lane loops then load and store whole AVX2 vectors that never straddle two cache lines: the AUV
-    kernels ran 6-14% faster (medians of 5 rounds against numpy's zeros in one process; no bit
-    moves). One allocation for the whole workspace: one per array took 0.48 ms per solve."""
+    lane loops then load and store whole AVX2 vectors that never straddle two cache lines (no bit
+    depends on it). One allocation for the whole workspace, not one per array."""
     sizes = [prod(shape) for shape, _ in shapes]
     starts = list(accumulate((-(-n // 8) * 8 for n in sizes), initial=0))  # whole lines apart
     raw = np.zeros(starts[-1] + 8)
@@ -784,9 +783,9 @@ def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affi
     gen, gen_jvp, dexp⁻¹, its derivative, dexp), the lane ``maps`` (maps, maps_jvp) and
     ``state_size`` (0: read from the states). numba resolves the bound names at compile time, as
     it does module globals, and caches the kernel on disk under ``name`` (``cache=False`` for user
-    row maps, compiled once per process). One source for every kernel, not inlined: numba's inlining
-    of it into entry points written out per variant copied its 158 blocks, each with the whole scope,
-    about 1.5 s of every kernel's compile (numba issue 8989)."""
+    row maps, compiled once per process). One source for every kernel, not inlined into entry points
+    written out per variant: numba's inlining copies every block of it with the whole scope, which
+    slows every kernel's compile (numba issue 8989)."""
     if cache:  # numba's cache finds a kernel by its name: another kernel of the same name would be loaded
         if name in _CACHED_NAMES:
             raise RuntimeError(f"two cached lane kernels named {name!r}")

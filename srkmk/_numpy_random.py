@@ -2,10 +2,9 @@
 
 :class:`srkmk.BrownianPaths` gives every path its own numpy stream,
 ``Generator(PCG64(SeedSequence(entropy, spawn_key=(..., p))))``, so that a path's numbers do
-not depend on the chunking. Made one path at a time by numpy, these streams cost about 15 µs
-each to create and 11 ns per normal to fill, while holding the GIL for the per-path calls:
-for one noise that was about a sixth of a gSRK1.5 step, and the part that did not scale on
-two workers. The same numbers come here from one call per chunk and block:
+not depend on the chunking. numpy makes them one path at a time, with a Python call per path
+that holds the GIL; the same numbers come here from one compiled call per chunk and block,
+without the GIL:
 
 * ``SeedSequence``: O'Neill's ``seed_seq_fe`` hash as numpy implements it
   (``numpy/random/bit_generator.pyx``: ``hashmix``, ``mix``, ``mix_entropy`` and

@@ -36,9 +36,8 @@ from . import levy
 _EMPTY3, _EMPTY4 = np.empty((0, 0, 0)), np.empty((0, 0, 0, 0))
 
 #: Chunks of fewer paths are seeded and drawn by numpy itself: the same numbers as the compiled
-#: port, which a solve of a path or two then need not compile (about 2 s on a cold cache). Three
-#: paths cost 0.08 ms (one noise) to 0.13 ms (three) more per 1024 steps than with the port,
-#: against about 16 ms for the gSRK1.5 step of their lane.
+#: port, which a solve of a path or two then need not compile; for so few paths numpy's own
+#: generators cost little next to the step of their lane.
 NUMPY_STREAMS_BELOW = 4
 
 

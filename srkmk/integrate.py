@@ -96,10 +96,7 @@ def block_steps(fine_steps: int, coarsest_factor: int, doubles_per_step: int, bu
 
     The default, 2 MB of increments, keeps a block in the caches between drawing it and the
     kernel reading it, and its arrays small enough to be reused rather than mapped afresh per
-    solve. Against 64 MB, 1000 AUV paths × 2^10 ran 9% faster with gEM and 7% with the ambient
-    SRIW1; against 8 MB, 128 paths ran gSRK1.5 at 148–150 ns per path-step instead of 160–163,
-    and 1000 paths at the same speed (2-core AMD EPYC, one process, alternated). Blocks never
-    change a result."""
+    solve. Blocks never change a result."""
     coarse_steps = fine_steps // coarsest_factor
     target = max(coarsest_factor, min(4096, budget // max(doubles_per_step, 1)))
     best = 1

@@ -51,7 +51,7 @@ class TableauPlan:
             return scheme
         t = get_scheme(scheme)
         s = t.stages
-        # as nested lists: a solve plans its tableau once, and numpy costs ~1 µs per tiny reduction
+        # as nested lists: a solve plans its tableau once, and a tiny numpy reduction costs more than a list's
         A0, A1, B0, B1 = (getattr(t, key).tolist() for key in ("A0", "A1", "B0", "B1"))
         betas = np.stack([t.beta1, t.beta2, t.beta3, t.beta4])
 
