@@ -8,10 +8,25 @@ build (``test_book.py``) share the executed copies.
 The reproduction page (``REPRODUCTION``) reads every chapter's ``claims.json`` and
 ``cost.json``, so the runner executes every other notebook before it, and passes it
 ``outputs_root``, the folder that holds the chapters' output folders.
+
+Markers, applied here by the fixtures a test uses, so that no test file has to remember them:
+
+- ``book``: the test needs the built book (``book_build`` in tests/test_book.py), which
+  executes every notebook and runs ``jupyter-book build -W``;
+- ``notebook``: the test needs executed notebooks (``run_notebook``), but not the book;
+- ``slow``: set by hand on long convergence checks. They run only when asked for, by a ``-m``
+  expression that names them (``-m slow``); any other selection leaves them out. (pytest's
+  ``addopts = "-m 'not slow'"`` would do that only until a command line passes its own ``-m``,
+  which replaces it.)
+
+``python -m pytest`` runs all but the slow tests; ``python -m pytest -m "not notebook and not
+book"`` runs the library's tests alone.
 """
 from __future__ import annotations
 
 import json
+import re
+import time
 from pathlib import Path
 
 import pytest
@@ -22,11 +37,15 @@ REPRODUCTION = "99_reproduction"   # runs after every chapter: it reads their re
 
 
 class NotebookRunner:
-    """Execute ``notebooks/<name>.ipynb`` into ``<root>/notebooks`` with outputs in ``<root>/outputs/<name>``."""
+    """Execute ``notebooks/<name>.ipynb`` into ``<root>/notebooks`` with outputs in ``<root>/outputs/<name>``.
+
+    ``seconds[name]`` is the wall time of that notebook's execution, measured here around
+    papermill: every time a notebook records of itself lies within it."""
 
     def __init__(self, root: Path):
         self.root = root
         self._done: dict[str, Path] = {}
+        self.seconds: dict[str, float] = {}
 
     def names(self) -> list[str]:
         """Every notebook with reduced parameters, the reproduction page last."""
@@ -49,6 +68,7 @@ class NotebookRunner:
             output_dir = self.root / "outputs" / name
             output_dir.mkdir(parents=True, exist_ok=True)
             (self.root / "notebooks").mkdir(exist_ok=True)
+            start = time.perf_counter()
             papermill.execute_notebook(
                 str(ROOT / "notebooks" / f"{name}.ipynb"),
                 str(self.root / "notebooks" / f"{name}.ipynb"),
@@ -57,6 +77,7 @@ class NotebookRunner:
                 cwd=str(ROOT / "notebooks"),
                 progress_bar=False,
             )
+            self.seconds[name] = time.perf_counter() - start
             self._done[name] = output_dir
         return self._done[name]
 
@@ -67,5 +88,28 @@ def run_notebook(tmp_path_factory) -> NotebookRunner:
     return NotebookRunner(tmp_path_factory.mktemp("book"))
 
 
+@pytest.hookimpl(tryfirst=True)   # before pytest's own -m selection reads the markers
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests that need the built book or executed notebooks; leave out the slow tests
+    unless the ``-m`` expression names them."""
+    for item in items:
+        if "book_build" in item.fixturenames:
+            item.add_marker(pytest.mark.book)
+        elif "run_notebook" in item.fixturenames:
+            item.add_marker(pytest.mark.notebook)
+    if re.search(r"\bslow\b", config.getoption("markexpr") or ""):
+        return
+    slow = [item for item in items if item.get_closest_marker("slow")]
+    if slow:
+        config.hook.pytest_deselected(items=slow)
+        items[:] = [item for item in items if not item.get_closest_marker("slow")]
+
+
 def read_json(folder: Path, filename: str) -> dict:
     return json.loads((folder / filename).read_text())
+
+
+def cpu_model() -> str:
+    """The first "model name" of /proc/cpuinfo, read here apart from srkmk's own reading."""
+    lines = Path("/proc/cpuinfo").read_text().splitlines()
+    return next(line.split(":", 1)[1].strip() for line in lines if line.startswith("model name"))

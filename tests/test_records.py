@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import time
-from pathlib import Path
 
 import pytest
 
@@ -13,6 +12,8 @@ import srkmk as sk
 from srkmk import _jit
 import srkmk.book as skb
 from srkmk.book import records
+
+from conftest import cpu_model
 
 
 def chapter_with_claims(folder):
@@ -24,13 +25,6 @@ def chapter_with_claims(folder):
     chapter.claim("gSRK1 keeps $C_1$", "one path", "reproduces", measured=8.0e-15, rule="bound",
                   paper="to rounding")
     return chapter
-
-
-def cpu_model() -> str:
-    """The first "model name" of /proc/cpuinfo, read here apart from srkmk."""
-    names = [line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-             if line.startswith("model name")]
-    return names[0]
 
 
 def test_chapter_writes_claims_and_cost(tmp_path):
