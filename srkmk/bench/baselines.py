@@ -79,6 +79,17 @@ def _entries(A, B, i):
     return [(j, float(A[i, j]), float(B[i, j])) for j in range(i) if A[i, j] or B[i, j]]
 
 
+def _same_points(h0, h1) -> tuple[list[int], list[int]]:
+    """For each stage i, the first stage whose H0 point (and H1 point) is the same combination as
+    stage i's: a field is evaluated once per distinct point. (SRIW1's H0_3 is X, as H0_1 is: its
+    drift is a(X), which the stage A1_43 reads.)"""
+    first0, first1, seen0, seen1 = [], [], {}, {}
+    for e0, e1 in zip(h0, h1):
+        first0.append(seen0.setdefault(tuple((first0[j], A, first1[j], B) for j, A, B in e0), len(first0)))
+        first1.append(seen1.setdefault(tuple((first0[j], A, first1[j], B) for j, A, B in e1), len(first1)))
+    return first0, first1
+
+
 def sri_scalar_noise(scheme, drift: Callable, diffusion: Callable, x0, h: float, dW, I10=None) -> np.ndarray:
     """Rößler's scalar-noise SRI scheme (m = 1) for dX = a(X) dt + b(X) dW, in numpy.
 
@@ -121,27 +132,31 @@ def sri_scalar_noise(scheme, drift: Callable, diffusion: Callable, x0, h: float,
     s, sqrt_h = t.stages, float(np.sqrt(h))
     h0 = [_entries(t.A0, t.B0, i) for i in range(s)]
     h1 = [_entries(t.A1, t.B1, i) for i in range(s)]
-    alpha = [(i, float(a) * h) for i, a in enumerate(t.alpha) if a]
-    weights = [(i, float(t.beta1[i]), float(t.beta2[i]), float(t.beta3[i]), float(t.beta4[i])) for i in range(s)
-               if t.beta1[i] or t.beta2[i] or t.beta3[i] or t.beta4[i]]
-    used_a = {i for i, _ in alpha} | {j for e in h0 + h1 for j, A, _ in e if A}
-    used_b = {i for i, *_ in weights} | {j for e in h0 + h1 for j, _, B in e if B}
+    first0, first1 = _same_points(h0, h1)
+    # every a(H0_j) and b(H1_j) is read from the first stage at the same point
+    h0, h1 = ([[(first0[j], A, first1[j], B) for j, A, B in e] for e in rows] for rows in (h0, h1))
+    alpha = [(first0[i], float(a) * h) for i, a in enumerate(t.alpha) if a]
+    weights = [(first1[i], float(t.beta1[i]), float(t.beta2[i]), float(t.beta3[i]), float(t.beta4[i]))
+               for i in range(s) if t.beta1[i] or t.beta2[i] or t.beta3[i] or t.beta4[i]]
+    used_a = {i for i, _ in alpha} | {ja for e in h0 + h1 for ja, A, _, _ in e if A}
+    used_b = {i for i, *_ in weights} | {jb for e in h0 + h1 for _, _, jb, B in e if B}
+    needs_I10 = t.needs_I10
     a_vals, b_vals = [None] * s, [None] * s
     for n in range(dW.shape[0]):
         w = dW[n]
-        i10 = I10[n] / h if t.needs_I10 else None
+        i10 = I10[n] / h if needs_I10 else None
         for i in range(s):
             if i in used_a:
                 stage = x
-                for j, A, B in h0[i]:
-                    stage = stage + (A * h) * a_vals[j] if A else stage
-                    stage = stage + B * b_vals[j] * i10 if B else stage
+                for ja, A, jb, B in h0[i]:
+                    stage = stage + (A * h) * a_vals[ja] if A else stage
+                    stage = stage + B * b_vals[jb] * i10 if B else stage
                 a_vals[i] = drift(stage)
             if i in used_b:
                 stage = x
-                for j, A, B in h1[i]:
-                    stage = stage + (A * h) * a_vals[j] if A else stage
-                    stage = stage + (B * sqrt_h) * b_vals[j] if B else stage
+                for ja, A, jb, B in h1[i]:
+                    stage = stage + (A * h) * a_vals[ja] if A else stage
+                    stage = stage + (B * sqrt_h) * b_vals[jb] if B else stage
                 b_vals[i] = diffusion(stage)
         i11 = (w * w - h) / (2.0 * sqrt_h)                   # I_(1,1)/√h
         i111 = (w * w - 3.0 * h) * w / (6.0 * h)             # I_(1,1,1)/h
