@@ -24,9 +24,28 @@ from .brownian import BrownianPaths
 from .integrate import simulate
 from .sde import ManifoldSDE
 from .solver import Solver
-from .studies import SchemeRecord, StudyRecord, check_levels, check_rule, fit_order, slopes, step_sizes
+from .studies import (SchemeRecord, StudyRecord, check_levels, check_reference_level, check_rule, fit_order,
+                      slopes, step_sizes)
 
-__all__ = ["ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "strong_convergence"]
+__all__ = ["ConvergenceStudy", "SchemeConvergence", "bootstrap_orders", "path_errors", "strong_convergence"]
+
+
+def path_errors(reference: np.ndarray, finals) -> np.ndarray:
+    """The strong error ‖y_ref(T) − y_Δ(T)‖ on every path, the Euclidean norm of the flattened state.
+
+    Parameters
+    ----------
+    reference : array, shape (paths, *state_shape)
+        The reference's final states.
+    finals : sequence of L arrays, each of shape (paths, *state_shape)
+        Final states on the same Brownian paths, e.g. one per step size.
+
+    Returns
+    -------
+    ndarray, shape (paths, L)
+    """
+    ref = np.asarray(reference).reshape(len(reference), -1)
+    return np.stack([np.linalg.norm(np.asarray(y).reshape(len(ref), -1) - ref, axis=1) for y in finals], axis=1)
 
 
 def bootstrap_orders(dt: np.ndarray, path_errors: np.ndarray, n_bootstrap: int = 2000, seed=12345) -> np.ndarray:
@@ -220,12 +239,7 @@ def strong_convergence(
     levels = check_levels(levels)
     rule = check_rule(rule)
     record_warnings = check.flag("record_warnings", record_warnings)
-    ref_level = check.positive_int("ref_level", ref_level)
-    if max(levels) >= ref_level:
-        raise ValueError(
-            f"`ref_level` must exceed every one of `levels` (max {max(levels)}), got {ref_level}; "
-            "the reference must be finer than the solutions it judges."
-        )
+    ref_level = check_reference_level(levels, ref_level)
     if not isinstance(solvers, dict) or not solvers or not all(isinstance(s, Solver) for s in solvers.values()):
         raise TypeError(f"`solvers` must be a non-empty dict of label -> Solver, got {solvers!r}.")
     if not isinstance(reference, Solver):
@@ -257,16 +271,11 @@ def strong_convergence(
         finals = simulate(sde, y0, runs, brownian, **options)
         recorded = None
     wall_time = time.perf_counter() - start
-    ref = finals[0].reshape(n_paths, -1)
     dt = np.array([T * 2.0**-level for level in levels])
     results = {}
     for label, solver in solvers.items():
-        path_errors = np.stack(
-            [np.linalg.norm(finals[1 + keys.index((label, level))].reshape(n_paths, -1) - ref, axis=1)
-             for level in levels],
-            axis=1,
-        )
-        results[label] = SchemeConvergence.of(label, solver, dt, path_errors, n_noise=sde.n_noise,
+        errors = path_errors(finals[0], [finals[1 + keys.index((label, level))] for level in levels])
+        results[label] = SchemeConvergence.of(label, solver, dt, errors, n_noise=sde.n_noise,
                                               n_bootstrap=n_bootstrap, rule=rule)
     return ConvergenceStudy(
         schemes=results,

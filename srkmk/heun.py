@@ -26,11 +26,11 @@ import numpy as np
 
 from . import _validation as check
 from .brownian import BrownianPaths
-from .convergence import SchemeConvergence
+from .convergence import SchemeConvergence, path_errors
 from .integrate import block_steps, simulate
 from .sde import ManifoldSDE
 from .solver import Solver
-from .studies import check_levels
+from .studies import check_levels, check_reference_level
 
 def _fields(sde: ManifoldSDE, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """F_0(y) (paths, D) and [F_1 … F_m](y) (paths, D, m) of the flattened states y (paths, D)."""
@@ -148,14 +148,11 @@ def heun_convergence(sde: ManifoldSDE, y0, T: float, levels, reference: Solver, 
     check.instance("sde", sde, ManifoldSDE, "srkmk.models.llg.llg_sde()")
     check.instance("reference", reference, Solver, "srkmk.Solver('SRI2')")
     levels = check_levels(levels)
-    ref_level = check.positive_int("ref_level", ref_level)
-    if max(levels) >= ref_level:
-        raise ValueError(f"`ref_level` must exceed every one of `levels` (max {max(levels)}), got {ref_level}.")
+    ref_level = check_reference_level(levels, ref_level)
     claim = check.positive_float("claim", claim)
     brownian = BrownianPaths(n_paths, sde.n_noise, T, 2**ref_level, seed, levy_area=levy_area)
-    ref = simulate(sde, y0, [(reference, 2**ref_level)], brownian)[0].reshape(n_paths, -1)
+    ref = simulate(sde, y0, [(reference, 2**ref_level)], brownian)[0]
     finals = [stochastic_heun(sde, y0, brownian, 2**level, renormalise=renormalise) for level in levels]
-    path_errors = np.stack([np.linalg.norm(y.reshape(n_paths, -1) - ref, axis=1) for y in finals], axis=1)
     dt = np.array([float(T) * 2.0**-level for level in levels])
     return SchemeConvergence.from_errors(label or ("Heun (renormalised)" if renormalise else "Heun"), dt,
-                                         path_errors, claim, n_bootstrap=n_bootstrap, rule=rule)
+                                         path_errors(ref, finals), claim, n_bootstrap=n_bootstrap, rule=rule)

@@ -161,6 +161,17 @@ def check_levels(levels) -> list[int]:
     return levels
 
 
+def check_reference_level(levels: list, ref_level) -> int:
+    """``ref_level`` checked to be a positive integer finer than every one of ``levels``."""
+    ref_level = check.positive_int("ref_level", ref_level)
+    if max(levels) >= ref_level:
+        raise ValueError(
+            f"`ref_level` must exceed every one of `levels` (max {max(levels)}), got {ref_level}; "
+            "the reference must be finer than the solutions it judges."
+        )
+    return ref_level
+
+
 def check_rule(rule) -> str:
     """``rule`` checked: one of :data:`RULES`."""
     if not isinstance(rule, str) or rule not in RULES:

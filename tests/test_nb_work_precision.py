@@ -155,12 +155,20 @@ def test_weak_table_and_projection(out):
         for b, sigma, need, run_s, sec in zip(res["errors"], res["sigma"], res["paths_needed"],
                                                res["run_seconds"], res["seconds"]):
             assert b > 0 and sigma > 0 and run_s > 0, label
-            assert need == math.ceil((3 * 1.96 * sigma / b) ** 2), label
+            assert need == math.ceil((1.96 * sigma / b) ** 2), label   # the accuracy 2b: bias + half-width b
             assert sec == pytest.approx(run_s * need / n, rel=1e-12), label
     for row in study["cheapest"]:
-        best = _pick(study["methods"], row["eps"])
+        # the weak budget, written again: bias <= ε/2, priced at N = ⌈(2 · 1.96 σ / ε)²⌉ paths
+        eps, best = row["eps"], None
+        for label, res in study["methods"].items():
+            for level, b, sigma, run_s in zip(res["levels"], res["errors"], res["sigma"], res["run_seconds"]):
+                sec = run_s * math.ceil((2 * 1.96 * sigma / eps) ** 2) / n
+                if b <= eps / 2 and (best is None or sec < best[2]):
+                    best = (label, level, sec, b)
         got = None if row["label"] is None else (row["label"], row["level"], row["seconds"], row["error"])
-        assert got == best, (row, best)
+        assert (got is None) == (best is None), (row, best)
+        if got is not None:
+            assert got[:2] == best[:2] and got[2] == pytest.approx(best[2], rel=1e-12) and got[3] == best[3], (row, best)
     # gEM has weak order 1: halving Δ halves its exact bias (measured 0.49-0.50 at Δ ≤ 1/4)
     gem = study["methods"]["gEM"]["errors"]
     assert all(0.4 < b / a < 0.6 for a, b in zip(gem[2:], gem[3:]))

@@ -63,7 +63,9 @@ def test_tables_render_every_row(tmp_path):
     assert failures[2].endswith(f"| 0.680{nbsp}[0.650,{nbsp}0.720] | **control fails** | 400 paths |")
     costs = records.costs_table(chapters).splitlines()
     assert len(costs) == 3 and costs[2].startswith("| The AUV | ")
-    assert records.wall_time_text(447) == "7 min 27 s" and records.wall_time_text(52.4) == "52 s"
+    text = records.duration_text
+    assert [text(s) for s in (0.42, 52.4, 447, 5400, 3 * 86400, 6.3e10)] == \
+        ["420 ms", "52.4 s", "7 min 27 s", "1.5 h", "3 days", "2e+03 years"]
 
 
 def test_bad_input(tmp_path):

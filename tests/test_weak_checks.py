@@ -1,5 +1,7 @@
 """The library side of chapter 7: exact weak errors by quadrature, the cost model, the scaling record."""
 import math
+import os
+import time
 
 import numpy as np
 import pytest
@@ -80,10 +82,12 @@ def test_cost_plan_names_a_missing_cost():
         wc.cost_plan(_study(), {}, [1e-2], 1.0)
 
 
-def test_human_duration():
-    assert wc.human_duration(30) == "30 s"
-    assert wc.human_duration(5400) == "1.5 h"
-    assert wc.human_duration(3 * 86400) == "3 days"
+def test_paths_for_accuracy_is_the_budget_of_half_of_eps():
+    assert wc.paths_for_accuracy(0.5, 1e-2) == math.ceil((2 * 1.96 * 0.5 / 1e-2) ** 2)
+    n = wc.paths_for_accuracy(0.3, 1e-3)
+    assert 1.96 * 0.3 / np.sqrt(n) <= 0.5e-3 < 1.96 * 0.3 / np.sqrt(n - 1)
+    with pytest.raises(ValueError, match="`eps`"):
+        wc.paths_for_accuracy(0.3, 0.0)
 
 
 def test_monte_carlo_vs_exact_counts_half_widths():
@@ -124,9 +128,16 @@ def test_projection():
 
 
 def test_meter_records_cpu_and_load():
+    outer = time.process_time()
     with scaling.meter() as used:
-        sum(i * i for i in range(10_000))
-    assert used["cpu_s"] >= 0 and len(used["load"]) == 2
+        inner = time.process_time()
+        while time.process_time() - inner < 0.05:  # 50 ms of this process's CPU
+            sum(i * i for i in range(1000))
+        time.sleep(0.1)  # and wall time that is not CPU time: a wall clock would count it
+    outer = time.process_time() - outer
+    assert 0.05 <= used["cpu_s"] <= outer, (used, outer)
+    # the 1-minute load average before and after (it moves by a few hundredths in 50 ms)
+    assert used["load"] == pytest.approx([os.getloadavg()[0]] * 2, abs=1.0), used
 
 
 def test_functionals():

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import json
+import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -18,8 +19,7 @@ import pytest
 import srkmk as sk
 from srkmk.bench import baselines
 from srkmk.book import workprecision as wp
-from srkmk.book.workprecision import (REFERENCE_MARGIN, Method, numpy_path, so3_weak_problem,
-                                 _ambient_quadrature_mean)
+from srkmk.book.workprecision import REFERENCE_MARGIN, Method, numpy_path, so3_weak_problem
 
 AUV_SCHEMES = ("EM", "SRI2", "SRIW1")
 SPHERE_SCHEMES = ("EM", "SRI2")
@@ -82,10 +82,10 @@ def test_numpy_path_gives_the_compiled_numbers():
 
 
 def test_ambient_quadrature_matches_monte_carlo_of_srkmk_ambient():
-    """The weak study's bias of the ambient SRK1.5 (quadrature of the baseline's step) against a
+    """The weak study's bias of the ambient SRK1.5 (quadrature of srkmk's ambient step) against a
     Monte Carlo mean of srkmk's compiled ambient solver: within 4 standard errors."""
     sde, y0, _ = so3_weak_problem(1.0)
-    quad = _ambient_quadrature_mean("SRIW1", 1.0, 4)
+    quad = sk.quadrature_mean(sde, sk.Solver("SRIW1", form="ambient"), y0, 1.0, 4)
     paths = sk.BrownianPaths(40_000, 1, 1.0, 4, seed=5)
     (stats,) = sk.expectation(sde, y0, [(sk.Solver("SRIW1", form="ambient"), 4)], paths, lambda y: y)
     se = np.sqrt(stats.variance / stats.count)
@@ -130,14 +130,20 @@ def test_a_small_study_is_consistent_and_serialisable():
     problem = wp.auv_problem()
     methods = [Method("gSRK1.5", sk.Solver("SRIW1")),
                Method("SRIW1, numpy baseline", sk.Solver("SRIW1", form="ambient"), "baseline", min_level=4)]
+    start = time.perf_counter()
     study = wp.strong_work_precision(problem, methods, [3, 4, 5], sk.Solver("SRIW1", q=None), 7, 6,
                                      targets=[1.0, 1e-1, 1e-9], rounds=2, seed=4)
+    elapsed = time.perf_counter() - start
     text = json.dumps(study.to_dict(), allow_nan=False)
     back = json.loads(text)
     base = back["methods"]["SRIW1, numpy baseline"]
     assert base["levels"] == [4, 5] and len(base["seconds_rounds"][0]) == 2
     g = back["methods"]["gSRK1.5"]
-    assert g["levels"] == [3, 4, 5] and all(s > 0 for s in g["seconds"]) and g["first_call_s"] > 0
+    assert g["levels"] == [3, 4, 5] and g["seconds"] == [float(np.median(r)) for r in g["seconds_rounds"]]
+    # the timed runs (each method's first call, then every round at every level) follow one
+    # another inside the study, which lies inside the call
+    timed = sum(m["first_call_s"] + sum(map(sum, m["seconds_rounds"])) for m in back["methods"].values())
+    assert 0 < timed <= back["wall_time_s"] <= elapsed, (timed, back["wall_time_s"], elapsed)
     assert all(len(pe) == 6 for pe in g["path_errors"])
     assert np.allclose(g["errors"], [np.mean(pe) for pe in g["path_errors"]], rtol=1e-14)
     est = back["reference"]["error_estimate"]

@@ -294,10 +294,19 @@ def failures_table(chapters: list) -> str:
     return "\n".join(rows) if len(rows) > 2 else "None."
 
 
-def wall_time_text(seconds: float) -> str:
-    """A wall time as "7 min 27 s", or "52 s" under a minute."""
-    seconds = int(round(seconds))
-    return f"{seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"{seconds} s"
+def duration_text(seconds: float) -> str:
+    """A duration for a table: "420 ms", "52.4 s", "7 min 27 s", "3.2 h", "1.5 days", "2e+03 years"
+    (three significant digits, minutes and whole seconds in between)."""
+    if seconds < 1:
+        return f"{1e3 * seconds:.3g} ms"
+    if seconds < 60:
+        return f"{seconds:.3g} s"
+    if seconds < 3600:
+        whole = int(round(seconds))
+        return f"{whole // 60} min {whole % 60:02d} s"
+    for unit, size in (("years", 3.15e7), ("days", 86400.0), ("h", 3600.0)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
 
 
 def _load_text(load) -> str:
@@ -315,7 +324,7 @@ def costs_table(chapters: list) -> str:
         if cost is None:
             rows.append(f"| {record['title'] or record['chapter']} | — | — | — | — |")
             continue
-        rows.append(f"| {record['title'] or record['chapter']} | {wall_time_text(cost['wall_seconds'])} "
+        rows.append(f"| {record['title'] or record['chapter']} | {duration_text(cost['wall_seconds'])} "
                     f"| {_load_text(cost['load'])} | {cost['numba_cache']} "
                     f"| {cost['cpu']}, {cost['cores']} cores |")
     return "\n".join(rows)

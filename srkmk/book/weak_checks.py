@@ -28,6 +28,7 @@ from ..solver import Solver
 from ..sri import sri_step
 from ..studies import local_slopes
 from ..weak import gauss_hermite, gauss_hermite_increments, quadrature_mean
+from .records import duration_text
 
 #: One-step errors below this are the rounding of the 1600-node sums, not the scheme.
 ROUNDING_FLOOR = 1e-12
@@ -141,6 +142,17 @@ def arctan_one_step_errors(h: float, *, a: float = 1.0, x0: float = 0.5, scheme:
 
 # --- what a weak accuracy costs -------------------------------------------------------------------
 
+#: How the book prices a weak accuracy ε, the bias plus the 95% Monte Carlo half-width of E φ
+#: (chapters 7 and 9): each gets half.
+WEAK_BUDGET = "bias <= eps/2, and N = ceil((2 * 1.96 * sigma / eps)^2) paths: 95% half-width 1.96 sigma / sqrt(N) = eps/2"
+
+
+def paths_for_accuracy(sigma: float, eps: float) -> int:
+    """The paths N = ⌈(2 · 1.96 σ / ε)²⌉ whose 95% Monte Carlo half-width 1.96 σ/√N is ε/2
+    (:data:`WEAK_BUDGET`: the other half of ε is the bias's), for a spread σ ≥ 0 of φ."""
+    return int(np.ceil((2 * 1.96 * sigma / check.positive_float("eps", eps)) ** 2))
+
+
 def weak_costs(sde: ManifoldSDE, y0, solvers: dict, brownian, phi) -> dict:
     """Each solver's CPU time per path-step and the spread of φ, from one run on ``brownian``.
 
@@ -163,7 +175,7 @@ def weak_costs(sde: ManifoldSDE, y0, solvers: dict, brownian, phi) -> dict:
 def cost_plan(study, cost: dict, targets, T: float) -> list[tuple]:
     """The work to reach each weak accuracy ε in ``targets``, scheme by scheme.
 
-    The error ε is split evenly: the bias C Δ^p = ε/2 fixes the number of steps T/Δ, with C and
+    The error ε is split evenly (:data:`WEAK_BUDGET`): the bias C Δ^p = ε/2 fixes the number of steps T/Δ, with C and
     p fitted on the scheme's resolved levels of ``study`` (a :class:`srkmk.WeakStudy`, the
     measured order, not the claimed one), and the Monte Carlo half-width 1.96 σ_φ/√N = ε/2 fixes
     the number of paths N, with σ_φ the spread of φ itself. ``cost`` maps each label to
@@ -186,7 +198,7 @@ def cost_plan(study, cost: dict, targets, T: float) -> list[tuple]:
             p = res.order
             C = np.exp(np.mean(np.log(err) - p * np.log(dt)))        # e ≈ C Δ^p
             steps = int(np.ceil(T / (eps / (2 * C)) ** (1 / p)))     # bias ε/2
-            N = int(np.ceil((2 * 1.96 * cost[label]["sigma_phi"] / eps) ** 2))  # half-width ε/2
+            N = paths_for_accuracy(cost[label]["sigma_phi"], eps)     # half-width ε/2
             plan.append((eps, label, steps, N, N * steps * cost[label]["seconds_per_path_step"]))
     return plan
 
@@ -197,19 +209,11 @@ def cheapest(plan: list[tuple], eps: float) -> tuple | None:
     return min(rows, key=lambda p: p[4]) if rows else None
 
 
-def human_duration(seconds: float) -> str:
-    """A duration as "3.2 h", "1.5 days", ... (three significant digits)."""
-    for unit, size in (("years", 3.15e7), ("days", 86400), ("h", 3600), ("min", 60)):
-        if seconds >= size:
-            return f"{seconds / size:.3g} {unit}"
-    return f"{seconds:.3g} s"
-
-
 def cost_table(plan: list[tuple]) -> str:
     """The plan of :func:`cost_plan` as a Markdown table, the cheapest scheme per ε in bold."""
     rows = [r"| $\varepsilon$ | scheme | steps $T/\Delta$ | paths $N$ | path-steps | CPU time |",
             "|---|---|---|---|---|---|"]
     for eps, label, steps, N, sec in plan:
         mark = " **(cheapest)**" if cheapest(plan, eps)[1] == label else ""
-        rows.append(f"| {eps:g} | {label}{mark} | {steps:,} | {N:.2e} | {N * steps:.2e} | {human_duration(sec)} |")
+        rows.append(f"| {eps:g} | {label}{mark} | {steps:,} | {N:.2e} | {N * steps:.2e} | {duration_text(sec)} |")
     return "\n".join(rows)
