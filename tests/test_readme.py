@@ -34,7 +34,24 @@ def test_readme_block_runs_alone(index, tmp_path):
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, f"block {index + 1} of README.md fails on its own:\n{result.stderr[-3000:]}"
     shapes = json.loads(result.stdout.strip().splitlines()[-1])
-    if "sk.solve" in BLOCKS[index]:
-        assert shapes["y"] == [100, 6], shapes
-    if "sphere_sde" in BLOCKS[index]:
-        assert shapes["x"] == [100, 3], shapes
+    stated = stated_shapes(BLOCKS[index])
+    assert stated or "sk.solve" not in BLOCKS[index], "a block that solves must state the shape it returns"
+    for name, shape in stated.items():
+        assert shapes.get(name) == shape, (name, shapes)
+
+
+def stated_shapes(block: str) -> dict:
+    """The shapes a block's comments state, as ``# name: (a, b)``: name -> [a, b]."""
+    return {name: [int(n) for n in dims.split(",")]
+            for name, dims in re.findall(r"#.*?\b(\w+): \((\d+(?:, \d+)*)\)", block)}
+
+
+def test_stated_shapes_are_read():
+    assert stated_shapes("y = f()   # y: (100, 6), the states\nz = 1  # (paths, 3) -> (paths, 3)") == {"y": [100, 6]}
+
+
+def test_readme_images_exist():
+    images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", README.read_text(encoding="utf-8"))
+    assert images, "the README shows Figure 1"
+    for image in images:
+        assert (ROOT / image).is_file() and (ROOT / image).stat().st_size > 10_000, image
