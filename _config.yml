@@ -5,7 +5,7 @@
 # check is tests/test_book.py::test_book_loads_no_remote_scripts).
 title: "srkmk: Strong SRKMK methods for Itô SDEs on manifolds"
 author: "The srkmk authors (reproducing Muniz, Ehrhardt, Günther & Winkler)"
-copyright: "2025"
+copyright: "2026"
 logo: ""
 
 exclude_patterns:
@@ -69,6 +69,12 @@ sphinx:
     # copies it to _build/html/_static/mathjax/ and sets mathjax_path to
     # mathjax/tex-chtml.js itself, overriding any mathjax_path set here.
     - sphinx-mathjax-offline
+    # the API reference (book/api.md): one page per public object, from its numpydoc docstring
+    - sphinx.ext.autodoc
+    - sphinx.ext.autosummary
+    - sphinx.ext.napoleon
+  local_extensions:
+    srkmk_api: book/_ext   # public names for constants' comments and cross-references
   config:
     # ipywidgets outputs would otherwise add require.js and the widget manager from a CDN
     nb_ipywidgets_js: {}
@@ -88,4 +94,24 @@ sphinx:
     intersphinx_mapping: {}
     # the book has no index entries: no (empty) genindex page, and no link to one
     html_use_index: false
-    suppress_warnings: []
+    # etoc.toctree: the autosummary tables of book/api.md are toctrees of the generated pages,
+    # which sphinx-external-toc warns about (it expects every toctree in _toc.yml)
+    suppress_warnings: [etoc.toctree]
+    # --- the API reference (book/api.md) ---
+    # autosummary writes one stub per object to book/generated/ at every build (git-ignored)
+    autosummary_generate: true
+    templates_path: [book/_templates]
+    autodoc_default_options:
+      member-order: bysource       # a class's methods in source order (members: the class template)
+    autodoc_typehints: none          # the docstrings state every type and shape, in words
+    autodoc_class_signature: mixed
+    napoleon_google_docstring: false
+    napoleon_numpy_docstring: true
+    # types stay text ("callable (paths, d) -> (paths, d)", "ndarray, shape (paths, m)"), not links
+    napoleon_use_param: false
+    napoleon_use_rtype: false
+    napoleon_preprocess_types: false
+    # Attributes are listed like Parameters: no second description of a dataclass field
+    napoleon_custom_sections: [[Attributes, params_style]]
+    # :mod: links to the modules behind the flat namespace (documented by their objects)
+    nitpick_ignore_regex: [[py:mod, "srkmk\\..*"]]
