@@ -298,6 +298,49 @@ def test_page_text_skips_math_and_code():
     assert PYTHON_REPR.search("levels [3, 4, 5]") and not PYTHON_REPR.search("0.712 [0.561, 0.896]")
 
 
+class _MathCollector(_TextCollector):
+    """The source text of a page's math (``class="math ..."``), which MathJax renders."""
+
+    def __init__(self):
+        super().__init__()
+        self._math = 0   # depth inside a math element
+
+    def handle_starttag(self, tag, attrs):
+        if tag in VOID_TAGS:
+            return
+        if self._math or "math" in (dict(attrs).get("class") or "").split():
+            self._math += 1
+
+    def handle_endtag(self, tag):
+        if tag not in VOID_TAGS and self._math:
+            self._math -= 1
+
+    def handle_data(self, data):
+        if self._math:
+            self.parts.append(data)
+
+
+def math_text(html: str) -> str:
+    collector = _MathCollector()
+    collector.feed(html)
+    return " ".join(collector.parts)
+
+
+def test_math_text_reads_only_math():
+    page = ('<p>a\\_b <span class="math notranslate">\\(x \\qquad (\\texttt{sk.llg\\_xi})\\)</span></p>'
+            '<div class="math notranslate">\\[y_1\\]</div>')
+    assert math_text(page) == "\\(x \\qquad (\\texttt{sk.llg\\_xi})\\) \\[y_1\\]"
+
+
+def test_no_escaped_underscore_in_math(book_html):
+    """MathJax shows ``\\_`` in text mode (``\\texttt{sk.llg\\_xi}``) as a backslash and an
+    underscore: code names belong in prose, as code, not inside math."""
+    found = [(page.relative_to(book_html).as_posix(), text[max(0, i - 40):i + 40])
+             for page in book_pages(book_html) for text in [math_text(page.read_text(encoding="utf-8"))]
+             for i in [m.start() for m in re.finditer(re.escape("\\_"), text)]]
+    assert found == []
+
+
 def book_pages(book_html: Path) -> list[Path]:
     pages = [p for p in sorted(book_html.rglob("*.html")) if p.name not in ("search.html",)]
     assert pages, f"no pages in {book_html}"
