@@ -515,3 +515,31 @@ def test_every_verdict_a_chapter_shows_is_recorded(book_build, run_notebook):
                     for r in record["claims"] if isinstance(r["measured"], float) and r["lo"] is not None}
         shown = shown_verdicts(book_build.html / "notebooks" / f"{name}.html")
         assert [pair for pair in shown if pair not in recorded] == [], name
+
+
+ANY_INTERVAL = re.compile(r"^-?\d+(?:\.\d+)? \[-?\d+(?:\.\d+)?, -?\d+(?:\.\d+)?\]")
+
+
+def short_orders(page: Path) -> list[str]:
+    """Cells of a table with a verdict column that give an order with an interval at fewer or more
+    than three decimals (``1 [0.986, 1.021]`` reads like the claim echoed back)."""
+    found = []
+    for table in page_tables(page):
+        for row in table[1:]:
+            if any(rendered(c) in VERDICT_WORDS for c in row):
+                found += [rendered(c) for c in row if ANY_INTERVAL.match(rendered(c))
+                          and not ORDER_CELL.match(rendered(c))]
+    return found
+
+
+def test_short_orders_are_found(tmp_path):
+    page = tmp_path / "p.html"
+    page.write_text("<table><tr><th>claim</th><th>measured</th><th>verdict</th></tr>"
+                    "<tr><td>a</td><td>1 [0.986, 1.021]</td><td>consistent</td></tr>"
+                    "<tr><td>b</td><td>1.003 [0.986, 1.021]</td><td>consistent</td></tr></table>")
+    assert short_orders(page) == ["1 [0.986, 1.021]"]
+
+
+def test_orders_beside_a_verdict_have_three_decimals(book_html):
+    found = {page.relative_to(book_html).as_posix(): short_orders(page) for page in book_pages(book_html)}
+    assert {page: cells for page, cells in found.items() if cells} == {}

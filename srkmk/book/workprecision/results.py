@@ -102,7 +102,7 @@ class WorkPrecision:
 
     def table(self) -> str:
         """Markdown: per ε, the cheapest scheme, its step, time and error, and the runner-up."""
-        rows = ["| $\\varepsilon$ | cheapest | $\\Delta$ | time | its error | runner-up | time ratio |",
+        rows = ["| $\\varepsilon$ | cheapest | $\\Delta$ | time | its error | runner-up | runner-up's time / cheapest's |",
                 "|---|---|---|---|---|---|---|"]
         for row in self.cheapest:
             eps = _latex_power(row["eps"])
@@ -123,7 +123,8 @@ class WorkPrecision:
         text = (f"Measured on {mach['cpu']} ({mach['cores']} cores usable, one worker used), 1-minute load "
                 f"average {load} over the study ({self.wall_time_s:.0f} s), numba cache {mach['numba_cache']} at "
                 f"the start; times are medians of {self.rounds} interleaved rounds, first calls excluded. "
-                "Absolute times are this machine's; ratios travel better.")
+                "Absolute times are this machine's; ratios travel better. The last column is the time of the "
+                "runner-up, the second cheapest scheme at its own cheapest step, over the cheapest's.")
         ref = self.reference
         if self.kind == "strong":
             text += (f" Reference: {ref['label']} at $\\Delta = 2^{{-{ref['level']}}}$ on the same "
