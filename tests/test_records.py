@@ -60,12 +60,33 @@ def test_tables_render_every_row(tmp_path):
     assert table[4].endswith("| $8.0\\times10^{-15}$ | reproduces | one path |")
     failures = records.failures_table(chapters).splitlines()
     assert len(failures) == 3 and failures[2].startswith("| {doc}`5 <05_underwater_vehicle>` | control")
-    assert failures[2].endswith(f"| 0.680{nbsp}[0.650,{nbsp}0.720] | **control fails** | 400 paths |")
+    assert failures[2].endswith(f"| 0.680{nbsp}[0.650,{nbsp}0.720] | **control fails** | **none** |")
     costs = records.costs_table(chapters).splitlines()
     assert len(costs) == 3 and costs[2].startswith("| The AUV | ")
     text = records.duration_text
     assert [text(s) for s in (0.42, 52.4, 447, 5400, 3 * 86400, 6.3e10)] == \
         ["420 ms", "52.4 s", "7 min 27 s", "1.5 h", "3 days", "2e+03 years"]
+
+
+def test_failed_rows_are_grouped_by_finding(tmp_path):
+    chapter = skb.Chapter("02_truncation", tmp_path / "02_truncation")
+    chapter.claim("Theorem 3.2: gSRK1.5 with $q = 1$", "200 paths", skb.verdict([0.95, 1.05], 1.5), paper=1.5,
+                  measured=1.0, lo=0.95, hi=1.05, finding="truncation-q1")
+    chapter.claim("gEM strong order", "200 paths", skb.verdict([0.49, 0.52], 0.5), paper=0.5, measured=0.5,
+                  lo=0.49, hi=0.52, finding="truncation-q1")      # reproduces: not a failure
+    chapter.finish()
+    chapter_with_claims(tmp_path).finish()   # its failed control names no finding
+    chapters = records.read_chapters(tmp_path)
+    assert [row["claim"] for row in records.failed_rows(chapters)] == [
+        "Theorem 3.2: gSRK1.5 with $q = 1$", "control: $A = 0$"]
+    table = records.failures_table(chapters).splitlines()
+    assert table[2].endswith("| **does not reproduce** | 1 |") and table[3].endswith("| **none** |")
+    text = records.findings_text(chapters)
+    assert text.startswith("2 failed rows fall into 1 finding: 1 about the paper's claims and 0 about")
+    assert "1. **Theorem 3.2's $q = 1$ for gSRK1.5** (1 row):" in text
+    assert text.endswith("**1 failed row has no finding:** control: $A = 0$ ({doc}`05_underwater_vehicle`).")
+    with pytest.raises(ValueError, match="`finding`"):
+        chapter.claim("x", "y", "holds", rule="bound", finding="no such finding")
 
 
 def test_bad_input(tmp_path):

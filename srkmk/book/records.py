@@ -67,6 +67,42 @@ def save_figure(fig, directory, name: str, data) -> str:
 #: Verdicts that say a claim failed; the reproduction page prints them in bold.
 NEGATIVE_VERDICTS = frozenset(words[1] for words in RULES.values())
 
+#: Verdicts that say a claim failed: the negative words of the order rules and of the bounds.
+FAILED_VERDICTS = NEGATIVE_VERDICTS | {"fails", "disagrees"}
+
+#: The book's findings: why a claim fails, each stated once. A chapter names the finding of a
+#: claim it records (:meth:`Chapter.claim`), and the reproduction page groups the failed rows by
+#: finding (:func:`findings_text`), so every failure is explained where it is listed.
+FINDINGS = {
+    "ito-correction": (
+        "paper", "The Itô correction missing from Eq. (5)",
+        "without $\\tfrac12\\sum_i \\mathrm Dg_i[g_i]$ in the Lie-algebra SDE, SRKMK converges to a "
+        "different process, and its strong error against Eq. (1) stops falling ({doc}`01_theory`)."),
+    "truncation-q1": (
+        "paper", "Theorem 3.2's $q = 1$ for gSRK1.5",
+        "the first dropped term, $\\tfrac1{12}\\operatorname{ad}_\\Omega^2$, has a mean of size $O(h)$ in the "
+        "drift, which limits the order to 1 ({doc}`02_truncation`, {doc}`05_underwater_vehicle`); $q = 2$ "
+        "or the closed form restores 1.5."),
+    "auv-sign": (
+        "paper", "The sign of $f_i$ in the AUV model",
+        "only $f_i = -(I_i^{-1}\\pi, M_i^{-1}p)$ is consistent with the paper's action "
+        "({doc}`05_underwater_vehicle`)."),
+    "truncation-several-noises": (
+        "paper", "Theorem 3.2's $q = 0$ for gSRK1 with several noises",
+        "$q = 0$ drops the Lévy-area term $-\\sum_{l<k}[f_l, f_k]A_{lk}$, so gSRK1 falls to order 1/2 "
+        "for non-commuting noises ({doc}`06_several_noises`); $q = 1$ restores order 1."),
+    "sriw1-weak-order": (
+        "literature", "SRIW1's weak order 2 on nonlinear problems",
+        "SRIW1 is built for strong order 1.5; its one-step mean error falls like $h^{5/2}$ on nonlinear "
+        "problems, so gSRK1.5 and SRIW1 reach weak order 3/2, and order 2 only on linear ones "
+        "({doc}`07_weak_convergence`)."),
+    "heun-preasymptotic": (
+        "literature", "Heun's strong order 1/2 at these steps",
+        "on non-commuting noise Heun's error still carries a part that falls at order 1 over the measured "
+        "steps, so its fitted slope lies above 1/2; on the finest steps alone it comes closer "
+        "({doc}`08_magnetisation`)."),
+}
+
 #: The rules a claim may be judged by: those of :func:`srkmk.studies.verdict` (orders) and "bound", a
 #: measured size against a stated bound (e.g. a Casimir kept to rounding, at most 1e-12).
 CLAIM_RULES = (*RULES, "bound")
@@ -104,7 +140,7 @@ class Chapter:
         return f"Chapter({self.name!r}, {len(self.claims)} claims)"
 
     def claim(self, claim: str, setup: str, verdict: str, *, paper=None, measured=None, lo=None, hi=None,
-              rule: str = "claim") -> dict:
+              rule: str = "claim", finding: str | None = None) -> dict:
         """Record one verdict and return its row.
 
         Parameters
@@ -123,6 +159,10 @@ class Chapter:
         rule : str
             Which rule gave the verdict: ``"claim"``, ``"control"``, ``"tableau"`` (the rules of
             :func:`srkmk.studies.verdict`) or ``"bound"``.
+        finding : str, optional
+            The key in :data:`FINDINGS` that explains this claim when it fails. The reproduction
+            page lists every failed claim under its finding, and one without a finding as
+            unexplained.
 
         Text may not contain "|", which would end a table cell: write ``\\lvert x\\rvert``.
         """
@@ -144,8 +184,10 @@ class Chapter:
         if rule in RULES and verdict not in RULES[rule]:
             raise ValueError(f"`verdict` must be one of {list(RULES[rule])} under rule {rule!r}, got {verdict!r}; "
                              "compute it with srkmk.studies.verdict(order_ci, claim, rule=rule).")
+        if finding is not None and finding not in FINDINGS:
+            raise ValueError(f"`finding` must be one of {list(FINDINGS)} or None, got {finding!r}.")
         row = {"claim": claim, "setup": setup, "paper": number("paper", paper), "measured": number("measured", measured),
-               "lo": number("lo", lo), "hi": number("hi", hi), "verdict": verdict, "rule": rule}
+               "lo": number("lo", lo), "hi": number("hi", hi), "verdict": verdict, "rule": rule, "finding": finding}
         if (row["lo"] is None) != (row["hi"] is None):
             raise ValueError(f"`lo` and `hi` must be given together, got lo={lo!r}, hi={hi!r}.")
         if rule in RULES and not all(isinstance(row[k], float) for k in ("measured", "lo", "hi")):
@@ -279,19 +321,61 @@ def _unbroken(text: str) -> str:
     return text.replace(" ", "\u00a0") if text[:1] in "-0123456789" and "[" in text else text
 
 
+def failed_rows(chapters: list) -> list[dict]:
+    """Every claim row of ``chapters`` (:func:`read_chapters`) whose verdict says it failed
+    (:data:`FAILED_VERDICTS`), with its ``"chapter"``."""
+    return [dict(row, chapter=record["chapter"]) for record in chapters for row in record["claims"]
+            if row["verdict"] in FAILED_VERDICTS]
+
+
+def _finding_numbers(failed: list) -> dict:
+    """finding key -> its number on the page, in the order of :data:`FINDINGS`, for the findings
+    of ``failed`` rows."""
+    present = {row.get("finding") for row in failed}
+    return {key: n for n, key in enumerate((k for k in FINDINGS if k in present), start=1)}
+
+
 def failures_table(chapters: list) -> str:
-    """A Markdown table of every claim row of ``chapters`` (:func:`read_chapters`) whose verdict
-    says the claim failed (:data:`NEGATIVE_VERDICTS`): the chapter's number (a link), claim,
-    measured value, verdict and set-up; "None." when there is none."""
-    rows = ["| chapter | claim | measured | verdict | set-up |", "|---|---|---|---|---|"]
-    for record in chapters:
-        number = record["chapter"].split("_", 1)[0].lstrip("0") or record["chapter"]
-        for row in record["claims"]:
-            if row["verdict"] in NEGATIVE_VERDICTS:
-                rows.append(f"| {{doc}}`{number} <{record['chapter']}>` | {row['claim']} "
-                            f"| {_unbroken(measured_text(row))} | {_verdict_cell(row['verdict'])} "
-                            f"| {row['setup']} |")
+    """A Markdown table of every failed claim row (:func:`failed_rows`): the chapter's number (a
+    link), claim, measured value, verdict and the number of its finding (:func:`findings_text`;
+    "none" for a row no finding explains); "None." when nothing failed."""
+    failed = failed_rows(chapters)
+    numbers = _finding_numbers(failed)
+    rows = ["| chapter | claim | measured | verdict | finding |", "|---|---|---|---|---|"]
+    for row in failed:
+        number = row["chapter"].split("_", 1)[0].lstrip("0") or row["chapter"]
+        finding = numbers.get(row.get("finding"), "**none**")
+        rows.append(f"| {{doc}}`{number} <{row['chapter']}>` | {row['claim']} "
+                    f"| {_unbroken(measured_text(row))} | {_verdict_cell(row['verdict'])} | {finding} |")
     return "\n".join(rows) if len(rows) > 2 else "None."
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
+def findings_text(chapters: list) -> str:
+    """The findings that explain the failed rows (:func:`failed_rows`), numbered as in
+    :func:`failures_table`, each with its title, explanation and how many rows it explains,
+    and a last paragraph naming the rows no finding explains (none in a consistent build)."""
+    failed = failed_rows(chapters)
+    if not failed:
+        return "No claim failed in this build."
+    numbers = _finding_numbers(failed)
+    sources = [FINDINGS[key][0] for key in numbers]
+    parts = [f"{_count(len(failed), 'failed row')} fall into {_count(len(numbers), 'finding')}: "
+             f"{sources.count('paper')} about the paper's claims and {sources.count('literature')} about "
+             "claims from the literature that the book tests.", ""]
+    for key, n in numbers.items():
+        _, title, text = FINDINGS[key]
+        count = sum(row.get("finding") == key for row in failed)
+        parts.append(f"{n}. **{title}** ({_count(count, 'row')}): {text}")
+    unexplained = [row for row in failed if row.get("finding") not in FINDINGS]
+    if unexplained:
+        parts += ["", f"**{len(unexplained)} failed {'row has' if len(unexplained) == 1 else 'rows have'} no "
+                  "finding:** " + "; ".join(f"{row['claim']} ({{doc}}`{row['chapter']}`)" for row in unexplained)
+                  + "."]
+    return "\n".join(parts)
 
 
 def duration_text(seconds: float) -> str:
