@@ -543,3 +543,17 @@ def test_short_orders_are_found(tmp_path):
 def test_orders_beside_a_verdict_have_three_decimals(book_html):
     found = {page.relative_to(book_html).as_posix(): short_orders(page) for page in book_pages(book_html)}
     assert {page: cells for page, cells in found.items() if cells} == {}
+
+
+def test_every_failed_row_belongs_to_a_finding(book_html):
+    """The reproduction page's failures table gives every row a finding, and the text's counts of
+    rows and findings are those of the table."""
+    page = book_html / "notebooks" / "99_reproduction.html"
+    tables = [t for t in page_tables(page) if t and [rendered(c) for c in t[0]][-1:] == ["finding"]]
+    assert len(tables) == 1, "no failures table with a finding column"
+    rows = [[rendered(c) for c in row] for row in tables[0][1:]]
+    assert [row for row in rows if row[-1] == "none"] == []
+    text = page_text(page)
+    m = re.search(r"(\d+) failed rows? fall into (\d+) findings?", text)
+    assert m, "the page does not count its failed rows and findings"
+    assert (int(m.group(1)), int(m.group(2))) == (len(rows), len({row[-1] for row in rows}))
