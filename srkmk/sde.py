@@ -78,13 +78,19 @@ def _check_output(name: str, value, expected: tuple[int, ...], what: str) -> Non
 
 @dataclass(frozen=True, eq=False, repr=False)
 class ManifoldSDE:
-    """An Itô SDE (1) on a manifold, defined by an action and maps f_i : M → g.
+    """An SDE (1) on a manifold, defined by an action and maps f_i : M → g.
+
+    The maps generate the fields F_i(y) = λ_*(f_i(y))(y), and ``f0`` generates the *Stratonovich*
+    drift: srkmk solves dy = F_0 dt + Σ F_k ∘ dW_k, the Itô SDE
+    dy = [F_0 + ½ Σ F_k′F_k] dt + Σ F_k dW_k, adding the correction ½ Σ F_k′F_k itself
+    (:meth:`ambient_drift` returns the Itô drift). For a model given in Itô form with drift b,
+    choose f0 so that F_0 = b − ½ Σ F_k′F_k (chapter 1 of the book shows how).
 
     Parameters
     ----------
     action : Action
     f0 : callable ``(paths, *state_shape) -> (paths, d)``
-        Drift generator.
+        Drift generator: F_0(y) = λ_*(f0(y))(y) is the Stratonovich drift.
     f : tuple of callables, same signature
         Diffusion generators f_1, …, f_m.
     f_jvp : tuple of callables ``(y, dy) -> (paths, d)`` or None

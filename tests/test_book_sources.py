@@ -74,3 +74,15 @@ def test_the_width_check_sees_the_heun_scheme_on_one_line():
     assert rendered_symbols(display_lines(one_line)[0]) > MAX_DISPLAY_SYMBOLS
     aligned = one_line.replace(r"\qquad", r"\\\\")
     assert all(rendered_symbols(line) <= MAX_DISPLAY_SYMBOLS for line in display_lines(aligned))
+
+
+def test_the_calculus_is_stated_where_a_user_looks():
+    """README's usage, ManifoldSDE's docstring and chapter 1 each say that f_0 is the Stratonovich
+    drift and that srkmk adds the Itô correction."""
+    import srkmk as sk
+
+    readme = (ROOT / "README.md").read_text()
+    usage = readme[readme.index("## Usage"):readme.index("## Your own model")]
+    theory = "".join(text for name, text in markdown_sources() if name == "01_theory")
+    for where, text in (("README usage", usage), ("ManifoldSDE", sk.ManifoldSDE.__doc__), ("chapter 1", theory)):
+        assert "Stratonovich" in text and "correction" in text, where
