@@ -11,5 +11,6 @@ chapters:
   - file: notebooks/07_weak_convergence
   - file: notebooks/08_magnetisation
   - file: notebooks/09_work_precision
-  - file: notebooks/99_reproduction   # last: it reads every chapter's records
+  - file: notebooks/99_reproduction   # the last chapter: it reads every chapter's records
+  - file: book/api                    # the API reference, one generated page per public object
   - file: book/bibliography

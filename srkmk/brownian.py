@@ -148,7 +148,7 @@ class BrownianPaths:
         are negative controls for non-commutative noise.
     n_terms : int, optional
         Fourier terms of the area simulation; default :func:`srkmk.levy.mr_terms` of
-        (m, h), which keeps the root-mean-square area error below h^{3/2}.
+        (m, h), which keeps the root-mean-square area error below :math:`h^{3/2}`.
     """
 
     def __init__(self, n_paths: int, n_noise: int, T: float, n_steps: int, seed=0, *,

@@ -204,7 +204,7 @@ def strong_convergence(
     record_warnings: bool = False,
     **options,
 ) -> ConvergenceStudy:
-    """Strong errors of several solvers at Δ = T 2^-ℓ against a reference on the same paths.
+    """Strong errors of several solvers at :math:`Δ = T 2^{-ℓ}` against a reference on the same paths.
 
     Parameters
     ----------
@@ -213,9 +213,9 @@ def strong_convergence(
     T : float
     solvers : dict of label -> Solver
     levels : sequence of int
-        Step sizes Δ = T 2^-ℓ, each ℓ < ``ref_level``.
+        Step sizes :math:`Δ = T 2^{-ℓ}`, each ℓ < ``ref_level``.
     reference : Solver
-        Run with Δ = T 2^-ref_level on the same Brownian paths.
+        Run with :math:`Δ = T 2^{-r}`, r = ``ref_level``, on the same Brownian paths.
     ref_level : int
     n_paths, seed, chunk_paths
         As in :func:`srkmk.simulate`; results do not depend on ``chunk_paths``.

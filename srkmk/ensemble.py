@@ -61,7 +61,7 @@ class Statistics:
     shape : tuple of int
         Shape of one value.
     sums, squares : tuple of int
-        Σ x and Σ x² per entry, in units of 2^-1127 (flattened).
+        Σ x and Σ x² per entry, in units of :math:`2^{-1127}` (flattened).
     """
 
     count: int

@@ -50,7 +50,7 @@ LEVY_AREA_METHODS = {
 
 
 def mr_terms(m: int, h: float) -> int:
-    """Fourier terms n for a root-mean-square area error ≤ h^{3/2}: n = ⌈√m / (√12 π √h)⌉ ≥ 1."""
+    """Fourier terms n for a root-mean-square area error ≤ :math:`h^{3/2}`: n = ⌈√m / (√12 π √h)⌉ ≥ 1."""
     m, h = check.positive_int("m", m), check.positive_float("h", h)
     return max(1, math.ceil(math.sqrt(m) / (math.sqrt(12.0) * math.pi * math.sqrt(h))))
 

@@ -192,12 +192,12 @@ class SchemeRecord:
 
     @property
     def verdict(self) -> str:
-        """:func:`verdict` of the fitted order against ``expected`` under ``rule``; "not
+        """:func:`~srkmk.studies.verdict` of the fitted order against ``expected`` under ``rule``; "not
         resolved" when no order was fitted."""
         return self.judge(self.expected)
 
     def judge(self, claim) -> str:
-        """:func:`verdict` of the fitted order against ``claim`` under this record's rule."""
+        """:func:`~srkmk.studies.verdict` of the fitted order against ``claim`` under this record's rule."""
         if self.order_ci is None:
             return "not resolved"
         return verdict(self.order_ci, claim, rule=self.rule)

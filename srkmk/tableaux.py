@@ -150,6 +150,7 @@ def _vector(*values) -> np.ndarray:
     return np.array([float(Fr(v)) for v in values])
 
 
+#: Euler–Maruyama as an SRI tableau: strong order 0.5, any number of noises.
 EM = SRITableau(
     name="EM",
     strong_order=0.5,
@@ -161,6 +162,7 @@ EM = SRITableau(
     beta2=_vector(0), beta3=_vector(0), beta4=_vector(0),
 )
 
+#: Rößler's SRI2: strong order 1, any number of noises (with Lévy areas for m > 1).
 SRI2 = SRITableau(
     name="SRI2",
     strong_order=1.0,
@@ -179,6 +181,7 @@ SRI2 = SRITableau(
     beta4=_vector(0, 0, 0),
 )
 
+#: Rößler's SRIW1: strong order 1.5, one noise (m = 1) only.
 SRIW1 = SRITableau(
     name="SRIW1",
     strong_order=1.5,
@@ -197,6 +200,7 @@ SRIW1 = SRITableau(
     beta4=_vector(-2, "5/3", "-2/3", 1),
 )
 
+#: The tableaux by name, ``"EM"``, ``"SRI2"`` and ``"SRIW1"``; see :func:`get_scheme`.
 SCHEMES = {tab.name: tab for tab in (EM, SRI2, SRIW1)}
 
 

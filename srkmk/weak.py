@@ -164,7 +164,7 @@ def weak_convergence(
     n_bootstrap: int = 2000,
     rule: str = "tableau",
 ) -> WeakStudy:
-    """Weak errors of several solvers at Δ = T 2^-ℓ, with 95% half-widths and fitted orders.
+    """Weak errors of several solvers at :math:`Δ = T 2^{-ℓ}`, with 95% half-widths and fitted orders.
 
     Parameters
     ----------
@@ -266,7 +266,7 @@ def noise_free_study(errors: dict, dt, expected: dict, levels, T: float, *,
     errors : dict of label -> array (L,)
         Positive weak errors per step size, coarse to fine.
     dt : array (L,)
-        The step sizes Δ = T 2^-ℓ.
+        The step sizes :math:`Δ = T 2^{-ℓ}`.
     expected : dict of label -> float
         Each scheme's tableau (or claimed) weak order.
     levels : sequence of int (L,)
@@ -330,7 +330,7 @@ def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int
     likewise a function of (ΔW, I_(1,0)) alone, because every stage is linear in Y. Either way
     the steps are independent, so E[Y_N] = (E M)^N Y_0 with M = exp(Ω_1) or R, the step taken
     from Y = I. The expectation over the two Gaussians is a tensor Gauss–Hermite rule with
-    ``nodes``² points (:func:`gauss_hermite_increments`), exact to rounding for this smooth
+    ``nodes**2`` points (:func:`gauss_hermite_increments`), exact to rounding for this smooth
     integrand (40 nodes: ~1e-15). This gives each scheme's weak error on the closed-form test of
     E[Y(T)] = exp(T (f_0 + ½ f_1²)) Y_0 without Monte Carlo noise.
 

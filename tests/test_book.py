@@ -446,9 +446,10 @@ def toc_chapters() -> list[str]:
 
 def test_every_chapter_records_its_verdicts(book_build, run_notebook):
     """Every chapter in the table of contents wrote claims.json and cost.json with at least one
-    claim, and the reproduction page is last in the table of contents."""
+    claim, and the reproduction page is the last chapter, followed by the API reference and the
+    bibliography."""
     names = re.findall(r"^\s*-\s*file:\s*(\S+)", (ROOT / "_toc.yml").read_text(), flags=re.M)
-    assert names[-2:] == [f"notebooks/{REPRODUCTION}", "book/bibliography"], names
+    assert names[-3:] == [f"notebooks/{REPRODUCTION}", "book/api", "book/bibliography"], names
     assert sorted(toc_chapters()) == run_notebook.chapters()
     records = chapter_records(run_notebook)
     missing = [name for name in toc_chapters() if name not in records]

@@ -201,9 +201,9 @@ def langevin(xi):
 
 
 def boltzmann_density(x, xi):
-    """The density ξ e^{ξx} / (2 sinh ξ) of m·ĥ on [−1, 1] under the law ∝ exp(ξ m·ĥ) on S².
+    """The density :math:`ξ e^{ξx}` / (2 sinh ξ) of m·ĥ on [−1, 1] under the law ∝ exp(ξ m·ĥ) on S².
 
-    Written as ξ e^{ξ(x − 1)} / (1 − e^{−2ξ}), which neither overflows for large ξ nor loses digits
+    Written as :math:`ξ e^{ξ(x − 1)} / (1 − e^{−2ξ})`, which neither overflows for large ξ nor loses digits
     for small ξ (``expm1``); the limit at ξ = 0 is the uniform density ½.
 
     Parameters
