@@ -23,6 +23,7 @@ from pathlib import Path
 import pytest
 
 from conftest import REPRODUCTION, ROOT
+from test_api_reference import documented_pages
 
 REMOTE_PREFIXES = ("http:", "https:", "//")
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
@@ -116,6 +117,19 @@ def test_book_builds_without_warnings(book_build, run_notebook):
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
     for name in run_notebook.names():
         assert (book_build.html / "notebooks" / f"{name}.html").exists()
+
+
+def test_every_public_name_has_its_api_page(book_html):
+    """Every entry of the API reference (book/api.md, tests/test_api_reference.py) has its page,
+    generated from the docstring, with the object's anchor on it."""
+    missing = []
+    for name, page in documented_pages().items():
+        html = book_html / "book" / "generated" / f"{page}.html"
+        text = html.read_text(encoding="utf-8") if html.is_file() else ""
+        if f'id="{page}"' not in text and f'id="module-{page}"' not in text:
+            missing.append(name)
+    assert missing == []
+    assert "generated/srkmk.solve.html" in (book_html / "book" / "api.html").read_text(encoding="utf-8")
 
 
 def test_book_loads_no_remote_scripts(book_html):
