@@ -27,6 +27,10 @@ except ImportError:
 #: Whether kernels are compiled (numba importable and not disabled).
 AVAILABLE = _numba is not None
 
+#: Paths per lane of every lane kernel (:mod:`srkmk._lanes`, :mod:`srkmk._path_kernels`): four
+#: AVX2 vectors of doubles per component.
+LANES = 64
+
 # Kernels use IEEE arithmetic: no fast-math reassociation or contraction into fused
 # multiply-adds. With either, a kernel loaded from the disk cache rounded differently from the
 # same kernel compiled in the running process (contraction: 1.9e-15 on 10 of 1200 AUV paths;

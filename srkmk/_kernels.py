@@ -316,7 +316,11 @@ def singular(kind, x):
 
 @_helper
 def series(coeffs, w, u, hw, hu):
-    """Σ_k coeffs[k] ad_v^k(h) for v = (ω, u), h = (hw, hu) in se(3) (u = hu = 0: so(3))."""
+    """Σ_k coeffs[k] ad_v^k(h) for v = (ω, u), h = (hw, hu) in se(3) (u = hu = 0: so(3)).
+
+    One path, the loop over k inside (for :func:`ad_series`); the lane kernels' sum
+    (:func:`srkmk._lanes._series`) runs the loop over k outside the loop over a lane's paths, so that
+    the lane loop vectorises, with the same :func:`bracket` and the same operations per path."""
     tw, tu = hw, hu  # T_k = ad_v^k h
     sw, su = scale3(coeffs[0], tw), scale3(coeffs[0], tu)
     for k in range(1, coeffs.shape[0]):

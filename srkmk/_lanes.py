@@ -6,8 +6,11 @@ every loop of every stage ends in a loop over the lane with a branch-free body, 
 compiles to packed AVX2 arithmetic. Each path's arithmetic is the same, operation for operation in
 IEEE arithmetic, whatever its lane and its place in it, so results do not depend on the chunking.
 One step, :func:`_advance`, compiled per action by :func:`lane_kernel`, runs the built-in actions
-with affine maps (:data:`ENTRY_POINTS`, cached on disk) and with user row maps (:func:`row_kernel`
-on :func:`row_maps`, compiled once per process); the matrix actions are in :mod:`srkmk._lanes_matrix`.
+with affine maps (cached on disk) and with user row maps (:func:`row_kernel` on :func:`row_maps`,
+compiled once per process). Each compiled action is one record, a :class:`LaneAction` (its
+operations, state size, scratch and kernels), which :attr:`srkmk.Action.kernel` holds:
+:data:`SO3_LEFT`, :data:`SE3_DUAL` and :data:`TRANSLATION` here, the matrix actions in
+:mod:`srkmk._lanes_matrix`.
 
 No branch depends on a path inside a lane loop:
 
@@ -26,16 +29,19 @@ from __future__ import annotations
 
 import math
 import types
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from functools import lru_cache
 from itertools import accumulate
 from math import prod  # by name: srkmk._flops swaps the module math for its counters
 
 import numpy as np
 
-from ._jit import helper, inline, inlined, jit
+from ._jit import LANES, helper, inline, inlined, jit
 from ._kernels import (_B, _C, _C1, _SINC, FAST_X, KIND_DEXP, KIND_DEXPINV, ZERO3, _psi, _psi_d1, add3, bracket,
                        comb3, cross3, dot3, fast_coef, rotate, scale3, se3_dual_act, se3_dual_generator_row,
                        se3_psi_co, se3_psi_d1_co, singular, slow_coef)
+from .lie import se3, so3
 
 # The composite row helpers of srkmk._kernels, inlined into the lane loops (their small callees,
 # cross3 and the like, LLVM inlines itself).
@@ -43,14 +49,35 @@ _rotate, _bracket, _se3_dual_act = inlined(rotate), inlined(bracket), inlined(se
 _psi_in, _psi_d1_in, _se3_psi, _se3_psi_d1 = inlined(_psi), inlined(_psi_d1), inlined(se3_psi_co), inlined(se3_psi_d1_co)
 _se3_generator = inlined(se3_dual_generator_row)
 
-#: Paths per lane: four AVX2 vectors of doubles per component.
-LANES = 64
-
 #: Flags returned per path: a truncated dexp⁻¹ series was evaluated at |ω| ≥ π (OUTSIDE), a
 #: closed-form dexp⁻¹ at |ω| = 2πk (SINGULAR).
 OUTSIDE, SINGULAR = 1, 2
 
 assert FAST_X < 1.0  # singular() needs θ² > 1, so only lanes on the exact path can be singular
+
+
+# --- the workspace, by name -------------------------------------------------------------------------
+#
+# The kernels never allocate: _advance and its callees read their scratch from the tuples of lanes
+# that workspace() makes, at these indices. numba reads a module global as a constant, so
+# ws[W_F] compiles exactly as ws[2] would.
+#
+# vectors: the step's X, a stage's H, the new X, a(X) (dim); the state y (D); then the scratch
+# ws = vectors[V_SCRATCH:] of the stage functions.
+V_X, V_H, V_NEW, V_AX, V_Y, V_SCRATCH = range(6)
+# ws: yy, dy (D); f, g, v, jv, acc, corr (d); t1, t2, tk (D).
+W_YY, W_DY, W_F, W_G, W_V, W_JV, W_ACC, W_CORR, W_T1, W_T2, W_TK = range(11)
+# lanes = stages[-1]: the flag words, the first non-finite step, the source path (int); ΔW (m);
+# I_(1,0)/h, a stage's scale (1); then the scratch lw = lanes[L_SCRATCH:] of the operations.
+L_FLAGS, L_FIRST, L_SOURCE, L_NOISE, L_I10, L_SCALE, L_SCRATCH = range(7)
+# lw: θ² (1); six closed-form coefficients, lw[S_COEFFICIENTS:S_COEFFICIENTS_END] (1 each); the
+# series' T and S (max(6, d)); N_MATRICES matrices n × n from S_MATRICES (srkmk._lanes_matrix; n = 1
+# for the other actions); the squarings of the matrix exponential (1).
+S_THETA2 = 0
+S_COEFFICIENTS, S_COEFFICIENTS_END = 1, 7
+S_SERIES_T, S_SERIES_S = 7, 8
+S_MATRICES, N_MATRICES = 9, 10
+S_SQUARINGS = S_MATRICES + N_MATRICES
 
 
 # --- lane helpers -----------------------------------------------------------------------------------
@@ -155,8 +182,10 @@ def _outside(omega, fl):
 
 @inline
 def _series(coeffs, six, omega, h, out, fl, lw):
-    # Σ_k coeffs[k] ad_Ω^k(h), T_k = ad_Ω T_{k−1} (_kernels.series)
-    T = lw[7]
+    # Σ_k coeffs[k] ad_Ω^k(h), T_k = ad_Ω T_{k−1} (_kernels.series, there with k inside; here the
+    # loop over k is outside the lane loop, which then vectorises; _lanes_matrix._series is the same
+    # sum on the matrix bracket, a whole lane per bracket)
+    T = lw[S_SERIES_T]
     for l in range(LANES):
         tw, tu = _pair(h, l, six)
         _put_pair(T, l, six, tw, tu)
@@ -176,7 +205,7 @@ def _series(coeffs, six, omega, h, out, fl, lw):
 @inline
 def _series_derivative(coeffs, six, omega, domega, h, out, fl, lw):
     # d/ds Σ_k coeffs[k] ad_{Ω+s dΩ}^k(h): S_k = [dΩ, T_{k−1}] + [Ω, S_{k−1}] (_kernels.series_derivative)
-    T, S = lw[7], lw[8]
+    T, S = lw[S_SERIES_T], lw[S_SERIES_S]
     for l in range(LANES):
         tw, tu = _pair(h, l, six)
         _put_pair(T, l, six, tw, tu)
@@ -204,7 +233,7 @@ def _series_derivative(coeffs, six, omega, domega, h, out, fl, lw):
 def _psi_lanes(kind, six, omega, h, out, fl, lw):
     # ψ(Ω)h: so(3) h + p ω×h + r ω×(ω×h), se(3) Ψ(v)(h, k) (_kernels.so3_psi_row, se3_psi_row)
     order = 1 if six else 0
-    x, co = lw[0], lw[1:7]
+    x, co = lw[S_THETA2], lw[S_COEFFICIENTS:S_COEFFICIENTS_END]
     slow = _squares(omega, x)
     _psi_coefficients(kind, order, x, slow, co, fl)
     for l in range(LANES):
@@ -222,7 +251,7 @@ def _psi_lanes(kind, six, omega, h, out, fl, lw):
 def _psi_d1_lanes(kind, six, omega, domega, h, out, fl, lw):
     # DΨ(Ω)[dΩ]h (_kernels.so3_psi_d1_row, se3_psi_d1_row)
     order = 2 if six else 1
-    x, co = lw[0], lw[1:7]
+    x, co = lw[S_THETA2], lw[S_COEFFICIENTS:S_COEFFICIENTS_END]
     slow = _squares(omega, x)
     _psi_coefficients(kind, order, x, slow, co, fl)
     for l in range(LANES):
@@ -244,7 +273,8 @@ def _psi_d1_lanes(kind, six, omega, domega, h, out, fl, lw):
 @helper
 def _so3_act(omega, y0, out, fl, lw):
     # Rodrigues, column by column (_kernels.rotate)
-    x, sinc, b = lw[0], lw[1], lw[2]
+    x, co = lw[S_THETA2], lw[S_COEFFICIENTS:S_COEFFICIENTS_END]
+    sinc, b = co[0], co[1]
     slow = _squares(omega, x)
     _coefs(np.int64(_SINC), x, sinc, slow)
     _coefs(np.int64(_B), x, b, slow)
@@ -300,7 +330,8 @@ def _so3_dexp(omega, v, out, fl, lw):
 
 @helper
 def _se3_act(omega, y0, out, fl, lw):
-    x, sinc, b, c = lw[0], lw[1], lw[2], lw[3]
+    x, co = lw[S_THETA2], lw[S_COEFFICIENTS:S_COEFFICIENTS_END]
+    sinc, b, c = co[0], co[1], co[2]
     slow = _squares(omega, x)
     _coefs(np.int64(_SINC), x, sinc, slow)
     _coefs(np.int64(_B), x, b, slow)
@@ -452,7 +483,7 @@ def row_maps(evaluate, jvp) -> tuple:
 
 # --- the coefficients of the two forms (srkmk.sde.LieAlgebraSDE and Eq. (1), on lanes) -------------
 #
-# ws = (yy, dy, f, g, v, jv, acc, corr, t1, t2, tk); fl the lane's flag words; lw the lane scratch.
+# ws the stage functions' scratch (W_YY, ..., W_TK); fl the lane's flag words; lw the lane scratch.
 
 @helper
 def _add_half(out, a):
@@ -486,7 +517,7 @@ def _axpy_lanes(out, x, scale):
 def _lie_at_x(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, m,
               y, X, aX, bX, ws, fl, lw):
     # at Ω = 0: drift f_0(y) + ½ Σ Df_k(y)[F_k(y)], diffusion f_k(y)
-    dy, f, jv = ws[1], ws[2], ws[5]
+    dy, f, jv = ws[W_DY], ws[W_F], ws[W_JV]
     maps(np.int64(0), y, params, aX)
     for k in range(1, m + 1):
         maps(k, y, params, f)
@@ -501,7 +532,8 @@ def _lie_at_x(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, param
 def _lie_drift(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, m,
                y, omega, out, ws, fl, lw):
     # dexp⁻¹_Ω(f_0(z) + ½ Σ Df_k(z)[λ_*(dexp_Ω g_k)(z)]) + ½ Σ ∂_Ω dexp⁻¹[g_k](f_k(z)), z = λ(Ω, y)
-    yy, dy, f, g, v, jv, acc, corr = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7]
+    yy, dy, f, g, v = ws[W_YY], ws[W_DY], ws[W_F], ws[W_G], ws[W_V]
+    jv, acc, corr = ws[W_JV], ws[W_ACC], ws[W_CORR]
     act(omega, y, yy, fl, lw)
     maps(np.int64(0), yy, params, acc)
     if ito:
@@ -528,7 +560,7 @@ def _lie_drift(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, para
 def _lie_column(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, k,
                 y, omega, out, ws, fl, lw):
     # g_k(Ω) = dexp⁻¹_Ω(f_k(λ(Ω, y)))
-    yy, f = ws[0], ws[2]
+    yy, f = ws[W_YY], ws[W_F]
     act(omega, y, yy, fl, lw)
     maps(k, yy, params, f)
     dexpinv(coeffs, omega, f, out, fl, lw)
@@ -545,7 +577,7 @@ def _lie_finish(act, y, new, yy, fl, lw):
 def _ambient_drift(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, m,
                    y, z, out, ws, fl, lw):
     # F_0(z) + ½ Σ_k [λ_*(Df_k(z)[F_k(z)])(z) + D_z λ_*(f_k(z))(z)[F_k(z)]]
-    f, jv, t1, t2, tk = ws[2], ws[5], ws[8], ws[9], ws[10]
+    f, jv, t1, t2, tk = ws[W_F], ws[W_JV], ws[W_T1], ws[W_T2], ws[W_TK]
     maps(np.int64(0), z, params, f)
     gen(f, z, out)
     for k in range(1, m + 1):
@@ -563,7 +595,7 @@ def _ambient_drift(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, 
 def _ambient_column(act, gen, gen_jvp, dexpinv, dexpinv_d, dexp, maps, maps_jvp, params, ito, coeffs, k,
                     y, z, out, ws, fl, lw):
     # F_k(z) = λ_*(f_k(z))(z)
-    f = ws[2]
+    f = ws[W_F]
     maps(k, z, params, f)
     gen(f, z, out)
 
@@ -589,24 +621,27 @@ def _ambient_finish(act, y, new, yy, fl, lw):
 def _advance(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, traj, bad, status, vectors, stages):
     """Advance the states Y (P, D) over the S steps of the increments, in place, LANES paths at a time.
 
-    The template of every lane kernel: :func:`lane_kernel` compiles a copy of it with its free
-    names bound, the variant's stage functions (``at_x``, ``drift``, ``column``, ``finish``), the
-    action (``act``, ``gen``, ``gen_jvp``), the algebra (``dexpinv``, ``dexpinv_d``, ``dexp``), the
-    maps (``maps``, ``maps_jvp``, reading ``params``), all lane functions, and ``state_size``, the
-    length D of a state where the action fixes it (0: ``Y.shape[1]``). tableau = (A0, A1, B0, B1,
+    The template of every lane kernel. Thirteen names here are not globals of this module but
+    free names, bound per kernel by :func:`lane_kernel` (:data:`TEMPLATE_NAMES`; the table of what
+    each is bound to is in its docstring): the variant's stage functions (``at_x``, ``drift``,
+    ``column``, ``finish``), the action (``act``, ``gen``, ``gen_jvp``), the algebra (``dexpinv``,
+    ``dexpinv_d``, ``dexp``), the maps (``maps``, ``maps_jvp``, reading ``params``) and
+    ``state_size``, the length D of a state where the action fixes it (0: ``Y.shape[1]``). The
+    workspace slots are named at the top of the module. tableau = (A0, A1, B0, B1,
     α, β1, β2, β3, β4); plan (4, s) int: needs_a, needs_b, h0_is_x, h1_is_x. dW (P, S, m); I10
     (P, S, m) or empty; area (P, S, m, m) or empty (A = 0); ``general``: the general-noise form
     (double integrals) instead of the scalar form. traj (S, P, D) or empty; bad (P,) gets the first
     non-finite step or −1; status (P,) the flags. ``vectors`` and ``stages`` are the workspace of
-    :func:`workspace`, every vector there a lane and the lane scratch last in ``stages``.
+    :func:`workspace`.
     """
     D = Y.shape[1] if state_size == 0 else state_size
     A0, A1, B0, B1, alpha, beta1, beta2, beta3, beta4 = tableau
-    X, H, new, aX, y = vectors[0], vectors[1], vectors[2], vectors[3], vectors[4]
-    ws = vectors[5:]
+    X, H, new, aX, y = vectors[V_X], vectors[V_H], vectors[V_NEW], vectors[V_AX], vectors[V_Y]
+    ws = vectors[V_SCRATCH:]
     bX, a_vals, b_vals, I, weights, lanes = stages
-    fl, first, src, noise, i10, scale = lanes[0], lanes[1], lanes[2], lanes[3], lanes[4], lanes[5]
-    lw = lanes[6:]
+    fl, first, src = lanes[L_FLAGS], lanes[L_FIRST], lanes[L_SOURCE]
+    noise, i10, scale = lanes[L_NOISE], lanes[L_I10], lanes[L_SCALE]
+    lw = lanes[L_SCRATCH:]
     P = Y.shape[0]
     S, m = dW.shape[1], dW.shape[2]
     s = alpha.shape[0]
@@ -700,7 +735,7 @@ def _advance(params, ito, coeffs, tableau, plan, h, Y, dW, I10, area, general, t
                 if plan[1, i] and weighted:
                     for k in range(m if general else 1):
                         _axpy_lanes(new, b_vals[i, k], weights[i, k])
-            finish(act, y, new, ws[0], fl, lw)
+            finish(act, y, new, ws[W_YY], fl, lw)
             finite = True
             for i in range(D):
                 for l in range(LANES):
@@ -727,26 +762,39 @@ def workspace(srkmk: bool, d: int, D: int, m: int, s: int, matrix_size: int = 1)
     """The scratch arrays of :func:`_advance`, (vectors, stages); the kernels do not allocate.
 
     Lanes of n components are flat, (n LANES,) with entry (i, l) at i LANES + l, so that LLVM sees
-    constant distances between rows. vectors: X, H, new, aX (dim); y, yy, dy (D); f, g, v, jv, acc,
-    corr (d); t1, t2, tk (D). stages: b(X) (m, dim), a(H0_i) (s, dim), b^k(H_i) (s, m, dim), and
-    per path I (m, m) and the weights (s, m), and the lane scratch: flags, first non-finite step,
-    source path (int); ΔW (m); I_(1,0)/h, a stage scale, θ² and six coefficients (1); two algebra
-    elements T, S of the series (max(6, d)); ten matrices ``matrix_size`` × ``matrix_size`` and the squarings
-    of the matrix exponential (:mod:`srkmk._lanes_matrix`; ``matrix_size`` is 1 for the others).
+    constant distances between rows. ``vectors`` and the lanes (``stages[-1]``) hold the slots named
+    in "the workspace, by name" at the top of this module (V_*, W_*, L_*, S_*), with dim = d for the
+    SRKMK form (``srkmk``), D for the ambient one, and ``matrix_size`` the n of the matrices of
+    :mod:`srkmk._lanes_matrix` (1 for the other actions). ``stages`` = (b(X) (m, dim), a(H0_i)
+    (s, dim), b^k(H_i) (s, m, dim), I per path (m, m), the weights per path (s, m), the lanes).
     """
     dim = d if srkmk else D
     f8, i8 = np.float64, np.int64
-    series, matrices = max(6, d) * LANES, matrix_size * matrix_size * LANES
-    vector_shapes = [((n * LANES,), f8) for n in (dim,) * 4 + (D,) * 3 + (d,) * 6 + (D,) * 3]
+    lane, series, matrix = (LANES,), (max(6, d) * LANES,), (matrix_size * matrix_size * LANES,)
+    vector_shapes = _slots([(V_X, 4, (dim * LANES,), f8), (V_Y, 1, (D * LANES,), f8)], V_SCRATCH)
+    vector_shapes += _slots([(W_YY, 2, (D * LANES,), f8), (W_F, 6, (d * LANES,), f8), (W_T1, 3, (D * LANES,), f8)])
     stage_shapes = [((m, dim * LANES), f8), ((s, dim * LANES), f8), ((s, m, dim * LANES), f8),
                     ((m, m, LANES), f8), ((s, m, LANES), f8)]
-    lane_shapes = ([((LANES,), i8)] * 3 + [((m * LANES,), f8)] + [((LANES,), f8)] * 9
-                   + [((series,), f8)] * 2 + [((matrices,), f8)] * 10 + [((LANES,), f8)])
+    lane_shapes = _slots([(L_FLAGS, 3, lane, i8), (L_NOISE, 1, (m * LANES,), f8), (L_I10, 2, lane, f8)], L_SCRATCH)
+    lane_shapes += _slots([(S_THETA2, 1, lane, f8), (S_COEFFICIENTS, S_COEFFICIENTS_END - S_COEFFICIENTS, lane, f8),
+                           (S_SERIES_T, 2, series, f8), (S_MATRICES, N_MATRICES, matrix, f8),
+                           (S_SQUARINGS, 1, lane, f8)])
     arrays = _aligned_zeros(vector_shapes + stage_shapes + lane_shapes)
     n_vectors, n_stages = len(vector_shapes), len(stage_shapes)
     vectors = tuple(arrays[:n_vectors])
     stages = tuple(arrays[n_vectors:n_vectors + n_stages]) + (tuple(arrays[n_vectors + n_stages:]),)
     return vectors, stages
+
+
+def _slots(groups, end=None) -> list:
+    """The (shape, dtype) of every slot of ``groups``, (first slot, count, shape, dtype) in slot order;
+    checks that the groups cover the slots from 0 (to ``end``) without a gap."""
+    shapes = []
+    for first, count, shape, dtype in groups:
+        assert first == len(shapes), "the named slots are consecutive"
+        shapes += [(shape, dtype)] * count
+    assert end is None or len(shapes) == end
+    return shapes
 
 
 def _aligned_zeros(shapes) -> list:
@@ -775,17 +823,41 @@ _AMBIENT = (_ambient_at_x, _ambient_drift, _ambient_column, _ambient_finish)
 STAGES = {"series": _LIE, "closed": _LIE, "ambient": _AMBIENT}
 _CACHED_NAMES: set[str] = set()
 
+#: The free names of :func:`_advance`, which :func:`lane_kernel` binds per kernel (its docstring
+#: says what each one is); ``tests/test_fused.py`` checks that these are all its free names.
+TEMPLATE_NAMES = ("at_x", "drift", "column", "finish", "act", "gen", "gen_jvp", "dexpinv", "dexpinv_d", "dexp",
+                  "maps", "maps_jvp", "state_size")
+
 
 def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affine_maps, _affine_jvp),
                 state_size: int = 0, cache: bool = True):
-    """The compiled lane kernel ``name``: :func:`_advance` with its free names bound to the stage
-    functions of ``variant`` (:data:`STAGES`), the six lane ``operations`` of an action (act,
-    gen, gen_jvp, dexp⁻¹, its derivative, dexp), the lane ``maps`` (maps, maps_jvp) and
-    ``state_size`` (0: read from the states). numba resolves the bound names at compile time, as
-    it does module globals, and caches the kernel on disk under ``name`` (``cache=False`` for user
-    row maps, compiled once per process). One source for every kernel, not inlined into entry points
-    written out per variant: numba's inlining copies every block of it with the whole scope, which
-    slows every kernel's compile (numba issue 8989)."""
+    """The compiled lane kernel ``name``: :func:`_advance` with its free names bound.
+
+    The template's free names (:data:`TEMPLATE_NAMES`) are bound here, and only here:
+
+    ==============================================  ==============================================
+    name                                            bound to
+    ==============================================  ==============================================
+    ``at_x``, ``drift``, ``column``, ``finish``     the stage functions of ``variant``
+                                                    (:data:`STAGES`): the coefficients at X, the
+                                                    drift a(H), the diffusion column b^k(H), and
+                                                    the state after the step
+    ``act``, ``gen``, ``gen_jvp``                   the action λ(Ω, y), its generator λ_*(v)(y)
+                                                    and the generator's derivative in y
+    ``dexpinv``, ``dexpinv_d``, ``dexp``            the algebra's dexp⁻¹ (series or closed form),
+                                                    its derivative in Ω, and dexp
+    ``maps``, ``maps_jvp``                          the maps f_k(y) and Df_k(y)[dy], reading
+                                                    ``params`` (affine, or user row maps)
+    ``state_size``                                  the length D of a state where the action fixes
+                                                    it, a compile-time constant (0: ``Y.shape[1]``)
+    ==============================================  ==============================================
+
+    ``operations`` are the action's and algebra's six (act, gen, gen_jvp, dexpinv, dexpinv_d, dexp),
+    as a :class:`LaneAction` holds them per variant; ``maps`` is (maps, maps_jvp). numba resolves
+    the bound names at compile time, as it does module globals, and caches the kernel on disk under
+    ``name`` (``cache=False`` for user row maps, compiled once per process). One source for every
+    kernel, not inlined into entry points written out per variant: numba's inlining copies every
+    block of it with the whole scope, which slows every kernel's compile (numba issue 8989)."""
     if cache:  # numba's cache finds a kernel by its name: another kernel of the same name would be loaded
         if name in _CACHED_NAMES:
             raise RuntimeError(f"two cached lane kernels named {name!r}")
@@ -800,32 +872,106 @@ def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affi
     return jit(kernel, cache=cache, refcount=False)
 
 
-#: The operations (act, gen, gen_jvp, dexp⁻¹, its derivative, dexp) of each built-in action of this
-#: module and variant (the ambient form reads the generators only, which the series variant holds).
-OPERATIONS = {
-    ("so3_left", "series"): (_so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_series, _so3_dexpinv_d_series, _so3_dexp),
-    ("so3_left", "closed"): (_so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_closed, _so3_dexpinv_d_closed, _so3_dexp),
-    ("se3_dual", "series"): (_se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_series, _se3_dexpinv_d_series, _se3_dexp),
-    ("se3_dual", "closed"): (_se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_closed, _se3_dexpinv_d_closed, _se3_dexp),
-    ("translation", "series"): (_tr_act, _tr_gen, _tr_gen_jvp, _tr_dexpinv, _tr_dexpinv_d, _tr_dexp),
-}
-OPERATIONS["translation", "closed"] = OPERATIONS["translation", "series"]
-for _action in ("so3_left", "se3_dual", "translation"):
-    OPERATIONS[_action, "ambient"] = OPERATIONS[_action, "series"]
-
-#: Cached lane kernels for the built-in actions with affine maps: (action, variant) -> kernel. The
-#: dimension of se(3)* is a compile-time constant, so LLVM unrolls the component loops around the
-#: lane loops; so(3) acts on R³ and on 3 × k matrices, whose size the states give.
-ENTRY_POINTS = {
-    (action, variant): lane_kernel(f"advance_{short}_{variant}", variant, OPERATIONS[action, variant], state_size=size)
-    for action, short, size in (("so3_left", "so3", 0), ("se3_dual", "se3", 6), ("translation", "translation", 0))
-    for variant in ("series", "closed", "ambient") if (action, variant) != ("translation", "closed")
-}
-ENTRY_POINTS["translation", "closed"] = ENTRY_POINTS["translation", "series"]  # dexp⁻¹ = id either way
-
-
 @lru_cache(maxsize=None)
 def row_kernel(variant: str, operations: tuple, maps: tuple):
     """The lane kernel for user row maps (:func:`row_maps`) on a built-in action, compiled once per
     process and combination."""
     return lane_kernel(f"advance_rows_{variant}", variant, operations, maps, cache=False)
+
+
+# --- compiled actions -----------------------------------------------------------------------------
+
+_LANE_ACTIONS: dict[str, LaneAction] = {}  # every LaneAction by name, for unpickling
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class LaneAction:
+    """The compiled lane implementation of an action, :attr:`srkmk.Action.kernel`: all that the
+    integrator needs to run it in lanes, in one record next to its operations.
+
+    Parameters
+    ----------
+    name : str
+        Names the record and its cached kernels, ``advance_{name}_{variant}``.
+    description : str
+        The algebra and the states it acts on, in words.
+    operations : dict
+        Per variant it compiles (``"series"``, ``"closed"`` and ``"ambient"``, :data:`STAGES`), the
+        six lane operations bound into :func:`_advance` (act, gen, gen_jvp, dexpinv, dexpinv_d,
+        dexp; :func:`lane_kernel`). A variant it lacks runs on the numpy path.
+    fits : callable ``(algebra, state_shape) -> bool``
+        Whether it implements an action of ``algebra`` on states of shape ``state_shape``.
+    state_size : int
+        The length of a state where the action fixes it (a compile-time constant, so LLVM unrolls
+        the component loops); 0: read from the states.
+    matrices : bool
+        Whether its lane scratch holds :data:`N_MATRICES` n × n matrices, n the algebra's matrix size.
+
+    Attributes
+    ----------
+    kernels : dict
+        Per variant, its cached lane kernel for affine maps (compiled on first call); variants
+        whose stages and operations are the same share one kernel.
+    """
+
+    name: str
+    description: str
+    operations: dict
+    fits: Callable
+    state_size: int = 0
+    matrices: bool = False
+    kernels: dict = field(init=False)
+
+    def __post_init__(self):
+        if self.name in _LANE_ACTIONS:
+            raise RuntimeError(f"two compiled lane actions named {self.name!r}")
+        kernels = {}
+        for variant, operations in self.operations.items():
+            same = [v for v in kernels if STAGES[v] is STAGES[variant] and self.operations[v] == operations]
+            kernels[variant] = kernels[same[0]] if same else lane_kernel(
+                f"advance_{self.name}_{variant}", variant, operations, state_size=self.state_size)
+        object.__setattr__(self, "kernels", kernels)
+        _LANE_ACTIONS[self.name] = self
+
+    def __repr__(self) -> str:
+        return f"LaneAction({self.name!r}: {self.description})"
+
+    def __reduce__(self):
+        # by name: its kernels and operations are compiled functions of this process
+        return _lane_action, (self.name,)
+
+    def kernel(self, variant: str, row_maps: tuple | None = None):
+        """Its lane kernel of ``variant`` for affine maps, or for user ``row_maps`` (:func:`row_maps`)."""
+        if row_maps is None:
+            return self.kernels[variant]
+        return row_kernel(variant, self.operations[variant], row_maps)
+
+    def matrix_size(self, algebra) -> int:
+        """The n of its scratch matrices for ``algebra`` (1 when it has none)."""
+        return algebra.matrix_size if self.matrices else 1
+
+
+def _lane_action(name: str) -> LaneAction:
+    return _LANE_ACTIONS[name]
+
+
+_SO3_SERIES = (_so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_series, _so3_dexpinv_d_series, _so3_dexp)
+_SE3_SERIES = (_se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_series, _se3_dexpinv_d_series, _se3_dexp)
+_TRANSLATION = (_tr_act, _tr_gen, _tr_gen_jvp, _tr_dexpinv, _tr_dexpinv_d, _tr_dexp)
+
+# The ambient form reads the generators only, which the series variant holds. so(3) acts on R³ and
+# on 3 × k matrices, whose size the states give; the dimension of se(3)* is a compile-time constant.
+SO3_LEFT = LaneAction(
+    "so3_left", "so(3) acting on (3,) or (3, k) by rotation",
+    {"series": _SO3_SERIES, "ambient": _SO3_SERIES,
+     "closed": (_so3_act, _so3_gen, _so3_gen_jvp, _so3_dexpinv_closed, _so3_dexpinv_d_closed, _so3_dexp)},
+    fits=lambda algebra, shape: algebra is so3 and shape[0] == 3 and len(shape) <= 2)
+SE3_DUAL = LaneAction(
+    "se3_dual", "se(3) acting on (6,) = se(3)*",
+    {"series": _SE3_SERIES, "ambient": _SE3_SERIES,
+     "closed": (_se3_act, _se3_gen, _se3_gen_jvp, _se3_dexpinv_closed, _se3_dexpinv_d_closed, _se3_dexp)},
+    fits=lambda algebra, shape: algebra is se3 and shape == (6,), state_size=6)
+TRANSLATION = LaneAction(
+    "translation", "R^n acting on (n,) by translation",
+    {"series": _TRANSLATION, "closed": _TRANSLATION, "ambient": _TRANSLATION},  # dexp⁻¹ = id either way
+    fits=lambda algebra, shape: algebra.name.startswith("R^") and shape == (algebra.dim,))

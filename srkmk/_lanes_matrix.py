@@ -22,15 +22,18 @@ lane is flat, entry (i, j, l) at (i n + j) LANES + l):
   (which approaches it from below: a path within the iteration's error of the radius may go
   unflagged, where the numpy path, with the exact norm, warns).
 
-Scratch: the lane scratch ``lw`` of :func:`srkmk._lanes.workspace`, series vectors in lw[7] and
-lw[8], matrices in lw[9:].
+Scratch: the lane scratch ``lw`` of :func:`srkmk._lanes.workspace`, by the slots named there: the
+series' T and S, the θ² and coefficient lanes for norms and scale factors, the squarings, and the
+ten matrices, named below by their use.
 """
 from __future__ import annotations
 
 import math
 
-from ._jit import helper
-from ._lanes import LANES, OUTSIDE, lane_kernel
+from ._jit import LANES, helper
+from ._lanes import (N_MATRICES, OUTSIDE, S_COEFFICIENTS, S_MATRICES, S_SERIES_S, S_SERIES_T, S_SQUARINGS,
+                     S_THETA2, LaneAction)
+from .lie import gl, so
 
 #: ‖X 2⁻ˢ‖₁ ≤ THETA before the Taylor polynomial.
 THETA = 0.125
@@ -39,6 +42,13 @@ TAYLOR_DEGREE = 10
 _INVERSE_FACTORIALS = tuple(1.0 / math.factorial(k) for k in range(TAYLOR_DEGREE + 1))
 #: Power iterations for ‖X‖₂ on the paths with ‖X‖_F ≥ π.
 POWER_ITERATIONS = 200
+
+# The ten matrices of the lane scratch: three operands of a caller (M_FIRST, M_SECOND, M_THIRD), the
+# four of the exponential's Horner steps and squarings (_expm, _expm_frechet), three more of a caller.
+M_FIRST, M_SECOND, M_THIRD, M_HORNER, M_HORNER_T, M_HORNER_D, M_HORNER_DT, M_FOURTH, M_FIFTH, M_SIXTH = (
+    range(S_MATRICES, S_MATRICES + N_MATRICES))
+# A lane of per-path numbers: the norm of _outside, the scale factor 2⁻ˢ of the exponential.
+_NORM, _FACTOR = S_THETA2, S_COEFFICIENTS
 
 
 @helper
@@ -147,7 +157,7 @@ def _scale(X, n, factor, A):
 @helper
 def _expm(X, E, n, lw, squarings):
     """E = exp(X) per path of the lane (module docstring); X is kept."""
-    A, T, factor = lw[12], lw[13], lw[1]
+    A, T, factor = lw[M_HORNER], lw[M_HORNER_T], lw[_FACTOR]
     most = _scaling(X, n, squarings, factor)
     _scale(X, n, factor, A)
     for e in range(n * n * LANES):
@@ -164,7 +174,7 @@ def _expm(X, E, n, lw, squarings):
 @helper
 def _expm_frechet(X, H, E, L, n, lw, squarings):
     """E = exp(X) and L = D exp(X)[H] per path: the derivative of the algorithm of :func:`_expm`."""
-    A, T, dA, dT, factor = lw[12], lw[13], lw[14], lw[15], lw[1]
+    A, T, dA, dT, factor = lw[M_HORNER], lw[M_HORNER_T], lw[M_HORNER_D], lw[M_HORNER_DT], lw[_FACTOR]
     most = _scaling(X, n, squarings, factor)
     _scale(X, n, factor, A)
     _scale(H, n, factor, dA)
@@ -216,7 +226,7 @@ def _bracket(skew, n, a, b, out, A, B):
 @helper
 def _outside(skew, n, omega, fl, lw):
     # OUTSIDE where ‖hat Ω‖₂ ≥ π (module docstring)
-    X, u, w, frobenius = lw[9], lw[10], lw[11], lw[0]
+    X, u, w, frobenius = lw[M_FIRST], lw[M_SECOND], lw[M_THIRD], lw[_NORM]
     _hat(skew, n, omega, X)
     for l in range(LANES):
         frobenius[l] = 0.0
@@ -253,10 +263,11 @@ def _outside(skew, n, omega, fl, lw):
 
 @helper
 def _series(skew, coeffs, omega, h, out, fl, lw):
-    # Σ_k coeffs[k] ad_Ω^k(h), T_k = [Ω, T_{k−1}]
+    # Σ_k coeffs[k] ad_Ω^k(h), T_k = [Ω, T_{k−1}]: srkmk._lanes._series on the matrix bracket, which
+    # brackets a whole lane at once (from hat matrices) where so(3) and se(3) bracket path by path
     d = omega.shape[0] // LANES
     n = _matrix_size(skew, d)
-    T, A, B = lw[7], lw[9], lw[10]
+    T, A, B = lw[S_SERIES_T], lw[M_FIRST], lw[M_SECOND]
     for e in range(d * LANES):
         T[e] = h[e]
         out[e] = coeffs[0] * h[e]
@@ -273,7 +284,7 @@ def _series_derivative(skew, coeffs, omega, domega, h, out, fl, lw):
     # d/ds Σ_k coeffs[k] ad_{Ω+s dΩ}^k(h): S_k = [dΩ, T_{k−1}] + [Ω, S_{k−1}], T_k = [Ω, T_{k−1}]
     d = omega.shape[0] // LANES
     n = _matrix_size(skew, d)
-    T, S, A, B, U = lw[7], lw[8], lw[9], lw[10], lw[16]
+    T, S, A, B, U = lw[S_SERIES_T], lw[S_SERIES_S], lw[M_FIRST], lw[M_SECOND], lw[M_FOURTH]
     for e in range(d * LANES):
         T[e] = h[e]
         S[e] = 0.0
@@ -293,7 +304,7 @@ def _series_derivative(skew, coeffs, omega, domega, h, out, fl, lw):
 def _dexp(skew, omega, v, out, lw, squarings):
     # dexp_Ω(v) = vee(D exp(X)[V] exp(X)⁻¹), X = hat Ω, V = hat v
     n = _matrix_size(skew, omega.shape[0] // LANES)
-    X, V, E, L, T, inverse = lw[9], lw[10], lw[11], lw[16], lw[17], lw[18]
+    X, V, E, L, T, inverse = lw[M_FIRST], lw[M_SECOND], lw[M_THIRD], lw[M_FOURTH], lw[M_FIFTH], lw[M_SIXTH]
     _hat(skew, n, omega, X)
     _hat(skew, n, v, V)
     _expm_frechet(X, V, E, L, n, lw, squarings)
@@ -314,7 +325,7 @@ def _act(skew, conjugate, omega, y0, out, lw, squarings):
     # exp(X) Y (left multiplication) or exp(X) Y exp(X)ᵀ (conjugation on Sym(n)), X = hat Ω
     n = _matrix_size(skew, omega.shape[0] // LANES)
     k = y0.shape[0] // (n * LANES)
-    X, E, T = lw[9], lw[10], lw[11]
+    X, E, T = lw[M_FIRST], lw[M_SECOND], lw[M_THIRD]
     _hat(skew, n, omega, X)
     _expm(X, E, n, lw, squarings)
     if conjugate:
@@ -357,12 +368,12 @@ def _generator(skew, conjugate, v, y, out):
 
 
 # The six operations of srkmk._lanes._advance per action: act, gen, gen_jvp (the generators are
-# linear in y), dexp⁻¹ and its derivative by the series, and dexp; lw[19] holds the squarings.
+# linear in y), dexp⁻¹ and its derivative by the series, and dexp; lw[S_SQUARINGS] holds the squarings.
 
 def _operations(skew: bool, conjugate: bool) -> tuple:
     @helper
     def act(omega, y0, out, fl, lw):
-        _act(skew, conjugate, omega, y0, out, lw, lw[19])
+        _act(skew, conjugate, omega, y0, out, lw, lw[S_SQUARINGS])
 
     @helper
     def gen(v, y, out):
@@ -382,16 +393,26 @@ def _operations(skew: bool, conjugate: bool) -> tuple:
 
     @helper
     def dexp(omega, v, out, fl, lw):
-        _dexp(skew, omega, v, out, lw, lw[19])
+        _dexp(skew, omega, v, out, lw, lw[S_SQUARINGS])
 
     return act, gen, gen_jvp, dexpinv, dexpinv_d, dexp
 
 
-#: The six operations of each matrix action, for its kernels and those with user row maps.
-OPERATIONS = {"so_left": _operations(True, False), "gl_left": _operations(False, False),
-              "isospectral": _operations(True, True)}
+def _matrix_action(name: str, description: str, skew: bool, conjugate: bool, fits) -> LaneAction:
+    # no closed-form dexp⁻¹, so no "closed" variant; the ambient form reads the generators only
+    operations = _operations(skew, conjugate)
+    return LaneAction(name, description, {"series": operations, "ambient": operations}, fits, matrices=True)
 
-#: The cached lane kernels of the matrix actions with affine maps: (action, variant) -> kernel.
-#: They have no closed-form dexp⁻¹, so no "closed" variant.
-ENTRY_POINTS = {(action, variant): lane_kernel(f"advance_{action}_{variant}", variant, operations)
-                for action, operations in OPERATIONS.items() for variant in ("series", "ambient")}
+
+def _so_n(algebra) -> bool:
+    n = algebra.matrix_size
+    return n >= 2 and algebra is so(n)
+
+
+SO_LEFT = _matrix_action("so_left", "so(n) acting on (n, k) by left multiplication", True, False,
+                         lambda algebra, shape: _so_n(algebra) and len(shape) == 2 and shape[0] == algebra.matrix_size)
+GL_LEFT = _matrix_action("gl_left", "gl(n) acting on (n, k) by left multiplication", False, False,
+                         lambda algebra, shape: (algebra is gl(algebra.matrix_size) and len(shape) == 2
+                                                 and shape[0] == algebra.matrix_size))
+ISOSPECTRAL = _matrix_action("isospectral", "so(n) acting on Sym(n), (n, n), by conjugation", True, True,
+                             lambda algebra, shape: _so_n(algebra) and shape == (algebra.matrix_size,) * 2)

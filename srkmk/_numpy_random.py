@@ -16,6 +16,9 @@ without the GIL:
   ziggurat (``random_standard_normal`` in ``numpy/random/src/distributions/distributions.c``)
   with numpy's own tables, which numba ships for its implementation of numpy's Generator.
 
+The Lévy areas draw from another generator, :mod:`srkmk._random` (xoshiro256++ and a 128-layer
+ziggurat), which is not numpy's and stays apart: it is cheaper, and the areas' numbers are its.
+
 Without numba, :class:`srkmk.BrownianPaths` uses numpy's Generators themselves. Tests check
 all of it against numpy, bit for bit, the ziggurat's rare branches included.
 """

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from ._jit import LANES
 from ._jit import helper as _helper
 from ._jit import jit as _jit
 from . import _random as ziggurat
@@ -28,9 +29,6 @@ from ._random import next_uint64, normal_after
 # entry (i, l) at i LANES + l, so that the loops over a lane vectorise. Each path's arithmetic, and
 # the order in which it draws from its stream, are those of a path alone: the results do not
 # depend on the lanes.
-
-#: Paths per lane (as srkmk._lanes.LANES).
-LANES = 64
 
 
 @_helper

@@ -14,6 +14,10 @@ m = 3 at h = 2^-10), so their generation must be cheap: numpy's generators cost 
 
 States are (paths, 4) uint64 arrays, updated in place between calls and held in registers
 within one.
+
+This is not the generator of :mod:`srkmk._numpy_random` (numpy's PCG64 and 256-layer ziggurat,
+ported so that the increments ΔW are numpy's own numbers): the areas have streams of their own,
+and drawing them from PCG64, whose 128-bit products cost more, would change every Lévy area.
 """
 from __future__ import annotations
 

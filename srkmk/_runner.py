@@ -31,7 +31,7 @@ import numpy as np
 from . import _validation as check
 from .brownian import BrownianPaths
 from .sde import ManifoldSDE
-from .solver import Stepper
+from .solver import plan_stepper
 
 
 class ChunkTask:
@@ -54,8 +54,8 @@ class ChunkTask:
 
     Attributes
     ----------
-    steppers : list of Stepper
-        One per run, planned here.
+    steppers : list of srkmk.solver.Stepper
+        One per run, planned here (:func:`srkmk.solver.plan_stepper`).
     factors : list of int
         Each run's coarsening ratio of the Brownian path's fine grid.
     I10, areas : bool
@@ -66,7 +66,7 @@ class ChunkTask:
                  chunk_paths: int, save_trajectory: bool, reduce: Callable | None = None):
         self.sde, self.y0, self.runs, self.brownian = sde, y0, list(runs), brownian
         self.block, self.chunk_paths, self.save_trajectory, self.reduce = block, chunk_paths, save_trajectory, reduce
-        self.steppers = [Stepper(solver, sde) for solver, _ in self.runs]
+        self.steppers = [plan_stepper(solver, sde) for solver, _ in self.runs]
         self.factors = [brownian.n_steps // steps for _, steps in self.runs]
         self.I10 = any(s.uses_I10 for s in self.steppers)
         self.areas = any(s.uses_iterated for s in self.steppers)
@@ -115,7 +115,7 @@ class ChunkTask:
             for r, (stepper, factor) in enumerate(zip(self.steppers, self.factors)):
                 inc = increments[factor]
                 out = trajectories[r][done[r] + 1: done[r] + 1 + inc.steps] if self.save_trajectory else None
-                ys[r] = stepper._advance(ys[r], inc, out, (paths, done[r]), work[r])
+                ys[r] = stepper.advance_unchecked(ys[r], inc, out, (paths, done[r]), work[r])
                 done[r] += inc.steps
             if on_block is not None:
                 on_block(1)

@@ -10,9 +10,9 @@ An :class:`Action` of a group G with algebra g on a manifold M holds
 batched with paths first: Ω, v are ``(paths, d)`` and y, dy are ``(paths, *state_shape)``.
 Users can build their own :class:`Action` from the same fields.
 
-The built-in actions (on Rⁿ, so(3), se(3), and so(n) and gl(n) for any n) also name a compiled
-implementation (``kernel``), which the integrator uses for whole blocks of steps when the SDE's
-maps are given in a compiled form (:mod:`srkmk.maps`).
+The built-in actions (on Rⁿ, so(3), se(3), and so(n) and gl(n) for any n) also hold a compiled
+implementation (``kernel``, a :class:`srkmk._lanes.LaneAction`), which the integrator uses for
+whole blocks of steps when the SDE's maps are given in a compiled form (:mod:`srkmk.maps`).
 """
 from __future__ import annotations
 
@@ -22,33 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validation as check
-from .lie import LieAlgebra, abelian, cross, gl, se3, so, so3
-
-#: The compiled action implementations: the algebra and the state shapes each one takes.
-KERNELS = {
-    "translation": "R^n acting on (n,) by translation",
-    "so3_left": "so(3) acting on (3,) or (3, k) by rotation",
-    "se3_dual": "se(3) acting on (6,) = se(3)*",
-    "so_left": "so(n) acting on (n, k) by left multiplication",
-    "gl_left": "gl(n) acting on (n, k) by left multiplication",
-    "isospectral": "so(n) acting on Sym(n), (n, n), by conjugation",
-}
-
-
-def _kernel_fits(kernel: str, algebra: LieAlgebra, shape: tuple[int, ...]) -> bool:
-    if kernel == "translation":
-        return algebra.name.startswith("R^") and shape == (algebra.dim,)
-    if kernel == "so3_left":
-        return algebra is so3 and shape[0] == 3 and len(shape) <= 2
-    n = algebra.matrix_size
-    so_n = n >= 2 and algebra is so(n)
-    if kernel == "so_left":
-        return so_n and len(shape) == 2 and shape[0] == n
-    if kernel == "gl_left":
-        return algebra is gl(n) and len(shape) == 2 and shape[0] == n
-    if kernel == "isospectral":
-        return so_n and shape == (n, n)
-    return kernel == "se3_dual" and algebra is se3 and shape == (6,)
+from ._lanes import SE3_DUAL, SO3_LEFT, TRANSLATION, LaneAction
+from ._lanes_matrix import GL_LEFT, ISOSPECTRAL, SO_LEFT
+from .lie import LieAlgebra, abelian, cross, se3, so, so3
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -65,8 +41,9 @@ class Action:
     generator : callable ``(v (paths, d), y) -> (paths, *state_shape)``
     generator_jvp : callable ``(v, y, dy) -> (paths, *state_shape)``, optional
         D_y[λ_*(v)(y)][dy]; when None, :func:`srkmk.directional_derivative` is used.
-    kernel : str, optional
-        Name of the compiled implementation of this action (a key of :data:`KERNELS`).
+    kernel : LaneAction, optional
+        The compiled implementation of this action, e.g. ``srkmk.rotation().kernel``; it must fit
+        the algebra and the state shape.
     """
 
     name: str
@@ -75,7 +52,7 @@ class Action:
     act: Callable
     generator: Callable
     generator_jvp: Callable | None = None
-    kernel: str | None = None
+    kernel: LaneAction | None = None
 
     def __repr__(self) -> str:
         return f"Action({self.name!r}, {self.algebra.name}, state_shape={self.state_shape})"
@@ -91,11 +68,11 @@ class Action:
         check.function("generator", self.generator, "(v (paths, d), y) -> (paths, *state_shape)")
         if self.generator_jvp is not None:
             check.function("generator_jvp", self.generator_jvp, "(v, y, dy) -> (paths, *state_shape), or None")
-        if self.kernel is not None and not (self.kernel in KERNELS
-                                            and _kernel_fits(self.kernel, self.algebra, shape)):
+        if self.kernel is not None and not (isinstance(self.kernel, LaneAction)
+                                            and self.kernel.fits(self.algebra, shape)):
             raise ValueError(
-                f"`kernel` must name a compiled action that fits {self.algebra.name} on states of shape "
-                f"{shape}, one of {KERNELS}, or be None; got {self.kernel!r}."
+                f"`kernel` must be the compiled implementation (a LaneAction, such as srkmk.rotation().kernel) "
+                f"of an action of {self.algebra.name} on states of shape {shape}, or None; got {self.kernel!r}."
             )
 
 
@@ -118,7 +95,7 @@ def translation(n: int) -> Action:
         act=lambda omega, y: y + omega,
         generator=lambda v, y: np.broadcast_to(v, y.shape).copy(),
         generator_jvp=lambda v, y, dy: np.zeros_like(dy),
-        kernel="translation",
+        kernel=TRANSLATION,
     )
 
 
@@ -138,18 +115,9 @@ def left_multiplication(algebra: LieAlgebra, columns: int | None = None) -> Acti
         act=lambda omega, y: algebra.exp(omega) @ y,
         generator=lambda v, y: algebra.hat(v) @ y,
         generator_jvp=lambda v, y, dy: algebra.hat(v) @ dy,
-        kernel=_left_kernel(algebra),
+        # the compiled left multiplication of so(3) (its own basis), so(n) and gl(n), if one fits
+        kernel=next((kernel for kernel in (SO3_LEFT, SO_LEFT, GL_LEFT) if kernel.fits(algebra, (n, k))), None),
     )
-
-
-def _left_kernel(algebra: LieAlgebra) -> str | None:
-    # the compiled left multiplication of so(3) (its own basis), so(n) and gl(n), if any
-    n = algebra.matrix_size
-    if algebra is so3:
-        return "so3_left"
-    if n >= 2 and algebra is so(n):
-        return "so_left"
-    return "gl_left" if algebra is gl(n) else None
 
 
 def rotation() -> Action:
@@ -164,7 +132,7 @@ def rotation() -> Action:
         act=lambda omega, x: np.einsum("...ij,...j->...i", so3.exp(omega), x),
         generator=lambda v, x: cross(v, x),
         generator_jvp=lambda v, x, dx: cross(v, dx),
-        kernel="so3_left",
+        kernel=SO3_LEFT,
     )
 
 
@@ -190,7 +158,7 @@ def isospectral(n: int) -> Action:
         act=act,
         generator=commutator,
         generator_jvp=lambda v, y, dy: commutator(v, dy),
-        kernel="isospectral",
+        kernel=ISOSPECTRAL,
     )
 
 
@@ -223,5 +191,5 @@ def se3_dual() -> Action:
         act=_se3_dual_act,
         generator=_se3_dual_generator,
         generator_jvp=lambda v, y, dy: _se3_dual_generator(v, dy),
-        kernel="se3_dual",
+        kernel=SE3_DUAL,
     )

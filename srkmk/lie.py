@@ -506,6 +506,10 @@ def _ad_series(algebra, v, h, coeffs, check_radius=True):
     """
     if algebra.ad_series is not None:
         return algebra.ad_series(coeffs, v, h)
+    # The series over any algebra's bracket, in numpy (user algebras, so(n), gl(n), no numba). It
+    # stays apart from the compiled sums, which share the bracket but each run the loop in the order
+    # of their layout: _kernels.ad_series (a row per path, for this numpy path), _lanes._series
+    # (so(3), se(3) in SIMD lanes) and _lanes_matrix._series (matrix algebras in lanes).
     term = h
     out = coeffs[0] * h
     for ck in coeffs[1:]:

@@ -1,9 +1,9 @@
 """Maps f_0, …, f_m : M → g given as data or as compiled row functions: the fast path.
 
 A :class:`srkmk.ManifoldSDE` always carries the maps as numpy callables, batched over paths.
-When it also carries them in one of the two forms below, and its action is one of the
-built-in actions (:data:`srkmk.actions.KERNELS`), the integrator runs whole blocks of steps in one
-compiled kernel instead (see :mod:`srkmk.integrate`):
+When it also carries them in one of the two forms below, and its action has a compiled
+implementation (``action.kernel``, as the built-in actions of :mod:`srkmk.actions` do), the
+integrator runs whole blocks of steps in one compiled kernel instead (see :mod:`srkmk.integrate`):
 
 * :class:`AffineMaps`, f_k(y) = L_k y + c_k: linear, constant and affine maps, which cover
   the underwater vehicle (f_k = −diag(I_k⁻¹, M_k⁻¹) y) and Brownian motions with constant

@@ -1,11 +1,12 @@
 """Solvers: which scheme, form and truncation integrate an SDE (:class:`Solver`), and
-one solver's step for one SDE, planned once per solve (:class:`Stepper`).
+one solver's step for one SDE, planned once per solve (a :class:`Stepper`, by :func:`plan_stepper`).
 
-A :class:`Stepper` runs a compiled block kernel across paths in SIMD lanes (:mod:`srkmk._lanes`,
+A :class:`LaneStepper` runs a compiled block kernel across paths in SIMD lanes (:mod:`srkmk._lanes`,
 :mod:`srkmk._lanes_matrix`) when the SDE's maps have a compiled form (:mod:`srkmk.maps`: affine
-maps, or user row maps called path by path inside the lanes) and its action is built in.
-Otherwise it runs the vectorised numpy step of :mod:`srkmk.sri`, looping in Python over time
-steps only. Both give the same numbers to rounding (``tests/test_fused.py``).
+maps, or user row maps called path by path inside the lanes) and its action a compiled
+implementation. Otherwise a :class:`NumpyStepper` runs the vectorised numpy step of
+:mod:`srkmk.sri`, looping in Python over time steps only. Both give the same numbers to rounding
+(``tests/test_fused.py``).
 
 Shapes: states ``(paths, *state_shape)``, algebra elements ``(paths, d)``, increments
 ``(paths, m)`` per step or ``(paths, steps, m)`` per block.
@@ -13,10 +14,11 @@ Shapes: states ``(paths, *state_shape)``, algebra elements ``(paths, d)``, incre
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from . import _jit, _lanes, _lanes_matrix
+from . import _jit, _lanes
 from . import _validation as check
 from .brownian import Increments
 from .lie import _dexpinv_coefficients, _raise_singular, _warn_outside_radius
@@ -125,35 +127,86 @@ class Solver:
             The states after one step, by the vectorised numpy step (the compiled kernels of
             :func:`srkmk.simulate` give the same numbers to rounding).
         """
-        return Stepper(self, sde).step(y, h, dW, I10, I)
+        return NumpyStepper(self, sde).step(y, h, dW, I10, I)
 
     def compiled_for(self, sde: ManifoldSDE) -> bool:
         """Whether :func:`srkmk.simulate` runs this solver on ``sde`` with the compiled kernel."""
-        return Stepper(self, sde).fused is not None
+        return plan_stepper(self, sde).compiled
 
 
 _EMPTY3, _EMPTY4 = np.empty((0, 0, 0)), np.empty((0, 0, 0, 0))
 
-#: The lane kernels of every built-in action with affine maps: (action, variant) -> kernel.
-_LANE_KERNELS = {**_lanes.ENTRY_POINTS, **_lanes_matrix.ENTRY_POINTS}
 
+class Stepper(Protocol):
+    """One solver's step for one SDE, planned once per solve by :func:`plan_stepper` (internal):
+    what the driver (:mod:`srkmk._runner`) calls.
 
-def _row_operations(kernel: str, variant: str) -> tuple:
-    """The lane operations of a built-in action for the kernels of user row maps."""
-    if kernel in _lanes_matrix.OPERATIONS:
-        return _lanes_matrix.OPERATIONS[kernel]
-    return _lanes.OPERATIONS[kernel, variant]
+    Two implementations: :class:`LaneStepper`, the compiled block kernel across paths in SIMD
+    lanes, and :class:`NumpyStepper`, the vectorised numpy step. A stepper is shared by the threads
+    that run chunks, so its scratch lives in a :meth:`workspace` per chunk.
 
-
-class Stepper:
-    """One solver's step for one SDE, planned once per solve (internal).
-
-    ``advance(y, increments)`` moves the states ``y`` (paths, *state_shape) through every
-    step of one block of increments; ``uses_I10`` and ``uses_iterated`` say which random
-    variables it reads; ``fused`` whether the compiled kernel runs. The driver calls the
-    unchecked :meth:`_advance` on the increments srkmk made itself, with a :meth:`workspace`
-    per chunk (a Stepper is shared by the threads that run chunks).
+    Attributes
+    ----------
+    solver : Solver
+    sde : ManifoldSDE
+    uses_I10, uses_iterated : bool
+        Whether it reads I_(1,0) (one noise), the double integrals (m > 1).
+    compiled : bool
+        Whether the compiled kernel runs.
     """
+
+    solver: Solver
+    sde: ManifoldSDE
+    uses_I10: bool
+    uses_iterated: bool
+    compiled: bool
+
+    def workspace(self, n_paths: int):
+        """Scratch for :meth:`advance_unchecked` on ``n_paths`` paths (None if it needs none)."""
+
+    def advance(self, y: np.ndarray, inc: Increments, trajectory: np.ndarray | None = None,
+                where: tuple[range, int] = (range(0), 0)) -> np.ndarray:
+        """Advance ``y`` through the steps of ``inc`` (checked; ``y`` is not modified)."""
+
+    def advance_unchecked(self, y: np.ndarray, inc: Increments, trajectory: np.ndarray | None,
+                          where: tuple[range, int], work) -> np.ndarray:
+        """:meth:`advance` on arguments as the driver makes them; ``y`` may be overwritten."""
+
+    def step(self, y: np.ndarray, h: float, dW: np.ndarray, I10=None, I=None) -> np.ndarray:
+        """One step of the vectorised numpy path."""
+
+    def describe(self) -> str:
+        """The solver in words."""
+
+
+def plan_stepper(solver: Solver, sde: ManifoldSDE) -> Stepper:
+    """The stepper of ``solver`` on ``sde``: a :class:`LaneStepper` when numba is available, the
+    action has a compiled implementation (``sde.action.kernel``) for the solver's form and the maps
+    a compiled form (``sde.compiled``: :mod:`srkmk.maps`), else a :class:`NumpyStepper`."""
+    plain = NumpyStepper(solver, sde)
+    record, maps = sde.action.kernel, sde.compiled
+    if not _jit.AVAILABLE or record is None or maps is None:
+        return plain
+    variant = "ambient" if solver.form == "ambient" else ("closed" if plain.q is None else "series")
+    if variant not in record.operations:
+        return plain
+    # affine maps run across paths in SIMD lanes; user row maps are called path by path inside the lanes
+    kernel = record.kernel(variant, None if isinstance(maps, AffineMaps) else _lanes.row_maps(maps.evaluate, maps.jvp))
+    tableau, plan = plain.plan.kernel_data()
+    # B_k/k!, k = 0..q, for the series (the closed form reads none)
+    coefficients = np.array(_dexpinv_coefficients(plain.q or 0))
+    return LaneStepper(plain, kernel, (maps.params, solver.ito_correction, coefficients, tableau, plan))
+
+
+class NumpyStepper:
+    """The :class:`Stepper` of the vectorised numpy step (:mod:`srkmk.sri`), looping in Python over
+    the time steps only.
+
+    Attributes beyond the protocol's: ``plan`` (the :class:`srkmk.sri.TableauPlan`), ``q`` (the
+    dexp⁻¹ truncation) and ``lie`` (the Ω-SDE of the SRKMK form, None for the ambient form).
+    """
+
+    compiled = False
 
     def __init__(self, solver: Solver, sde: ManifoldSDE):
         check.instance("solver", solver, Solver, "srkmk.Solver('SRI2')")
@@ -166,40 +219,12 @@ class Stepper:
         self.uses_iterated = m > 1 and tableau.needs_iterated
         self.q = solver.truncation_for(m)
         self.lie = sde.lie_algebra_sde(self.q, solver.ito_correction) if solver.form == "srkmk" else None
-        self.fused = self._fused_kernel()
 
     def __repr__(self) -> str:
-        return f"Stepper({self.describe()}, {self.sde!r})"
+        return f"NumpyStepper({self.describe()}, {self.sde!r})"
 
-    def _fused_kernel(self):
-        """The compiled block kernel and its constant arguments, or None (numpy path)."""
-        sde, solver = self.sde, self.solver
-        kernel, maps = sde.action.kernel, sde.compiled
-        if not _jit.AVAILABLE or kernel is None or maps is None:
-            return None
-        q = self.q
-        variant = "ambient" if solver.form == "ambient" else ("closed" if q is None else "series")
-        if isinstance(maps, AffineMaps):  # across paths in SIMD lanes
-            entry = _LANE_KERNELS[kernel, variant]
-        else:  # user row maps, called path by path inside the lanes
-            maps_in_lanes = _lanes.row_maps(maps.evaluate, maps.jvp)
-            entry = _lanes.row_kernel(variant, _row_operations(kernel, variant), maps_in_lanes)
-        tableau, plan = self.plan.kernel_data()
-        # B_k/k!, k = 0..q, for the series (the closed form reads none)
-        coefficients = np.array(_dexpinv_coefficients(q or 0))
-        return entry, (maps.params, solver.ito_correction, coefficients, tableau, plan)
-
-    def workspace(self, n_paths: int):
-        """Scratch arrays for :meth:`_advance` on ``n_paths`` paths (None on the numpy path)."""
-        if self.fused is None:
-            return None
-        action = self.sde.action
-        sizes = (self.solver.form == "srkmk", action.algebra.dim, int(np.prod(self.sde.state_shape)),
-                 self.sde.n_noise, self.plan.tableau.stages)
-        if action.kernel in _lanes_matrix.OPERATIONS:
-            sizes += (action.algebra.matrix_size,)
-        vectors, stages = _lanes.workspace(*sizes)
-        return vectors, stages, np.empty(n_paths, dtype=np.int64), np.empty(n_paths, dtype=np.int64)
+    def workspace(self, n_paths: int) -> None:
+        return None
 
     def advance(self, y: np.ndarray, inc: Increments, trajectory: np.ndarray | None = None,
                 where: tuple[range, int] = (range(0), 0)) -> np.ndarray:
@@ -209,43 +234,21 @@ class Stepper:
         array is copied to float. ``trajectory`` is (steps, paths, *state_shape) or None;
         ``where`` = (path indices, index of the block's first step), for error messages.
         """
-        y = check.real_array("y", y)
-        shape = self.sde.state_shape
-        if y.ndim == 0 or y.shape[1:] != shape:
-            raise ValueError(f"`y` must have shape (paths, *state_shape) = (paths, *{shape}), got {y.shape}.")
-        check.instance("inc", inc, Increments, "BrownianPaths(...).increments()")
-        if inc.dW.shape[0] != y.shape[0] or inc.dW.shape[2] != self.sde.n_noise or (self.uses_I10 and inc.I10 is None):
-            raise ValueError(
-                f"`inc` must hold increments (paths, steps, m) for the {y.shape[0]} paths of `y` and m = "
-                f"{self.sde.n_noise}{' with I10' if self.uses_I10 else ''}, got dW of shape {inc.dW.shape}"
-                f"{' and no I10' if self.uses_I10 and inc.I10 is None else ''}."
-            )
-        if trajectory is not None and (not isinstance(trajectory, np.ndarray)
-                                       or trajectory.shape != (inc.steps,) + y.shape):
-            raise ValueError(f"`trajectory` must be an array of shape (steps, *y.shape) = "
-                             f"{(inc.steps,) + y.shape}, or None; got {getattr(trajectory, 'shape', trajectory)}.")
-        if trajectory is not None and not trajectory.flags.writeable:
-            raise ValueError("`trajectory` must be a writeable array; pass np.empty((steps, *y.shape)) or None.")
-        return self._advance(np.array(y, dtype=float, order="C"), inc, trajectory, where, self.workspace(y.shape[0]))
+        y = _checked_advance(self, y, inc, trajectory)
+        return self.advance_unchecked(y, inc, trajectory, where, self.workspace(y.shape[0]))
 
-    def _advance(self, y, inc, trajectory, where, work):
-        """:meth:`advance` on checked arguments: ``y`` a C-contiguous float array that the
-        compiled kernel overwrites, ``work`` from :meth:`workspace` for ``len(y)`` paths."""
-        if self.fused is not None:
-            return self._advance_fused(y, inc, trajectory, where, work)
+    def advance_unchecked(self, y, inc, trajectory, where, work):
+        """:meth:`advance` on checked arguments (``work`` is unused)."""
         with np.errstate(over="ignore", invalid="ignore"):  # a non-finite state is reported below
-            return self._advance_numpy(y, inc, trajectory, where)
-
-    def _advance_numpy(self, y, inc, trajectory, where):
-        I = inc.iterated() if self.uses_iterated else None
-        for n in range(inc.steps):
-            y = self._step(y, inc.h, inc.dW[:, n], inc.I10[:, n] if self.uses_I10 else None,
-                           None if I is None else I[:, n])
-            finite = np.isfinite(y.reshape(y.shape[0], -1)).all(axis=1)
-            if not finite.all():
-                self._raise_nonfinite(np.flatnonzero(~finite), n, inc.h, where)
-            if trajectory is not None:
-                trajectory[n] = y
+            I = inc.iterated() if self.uses_iterated else None
+            for n in range(inc.steps):
+                y = self._step(y, inc.h, inc.dW[:, n], inc.I10[:, n] if self.uses_I10 else None,
+                               None if I is None else I[:, n])
+                finite = np.isfinite(y.reshape(y.shape[0], -1)).all(axis=1)
+                if not finite.all():
+                    _raise_nonfinite(self, np.flatnonzero(~finite), n, inc.h, where)
+                if trajectory is not None:
+                    trajectory[n] = y
         return y
 
     def step(self, y: np.ndarray, h: float, dW: np.ndarray, I10=None, I=None) -> np.ndarray:
@@ -295,8 +298,59 @@ class Stepper:
                       column=lambda k, x: sde.ambient_column(k, unflat(x)).reshape(-1, size))
         return unflat(x)
 
-    def _advance_fused(self, y, inc, trajectory, where, work):
-        entry, constants = self.fused
+    def describe(self) -> str:
+        """The solver in words, e.g. "gSRK1 (SRI2, q = 1)" or "SRK1 (SRI2, ambient)"."""
+        s = self.solver
+        if s.form == "ambient":
+            detail = "ambient"
+        else:
+            detail = "closed-form dexp⁻¹" if self.q is None else f"q = {self.q}"
+        return f"{s.label} ({s.scheme.name}, {detail})"
+
+
+class LaneStepper:
+    """The :class:`Stepper` of a compiled lane kernel (:mod:`srkmk._lanes`): whole blocks of steps
+    across paths in SIMD lanes, for an action with a compiled implementation and compiled maps.
+
+    Parameters
+    ----------
+    numpy : NumpyStepper
+        The same solver on the same SDE: its plan, its single numpy :meth:`step` and its words.
+    kernel : compiled function
+        The lane kernel (:meth:`srkmk._lanes.LaneAction.kernel`).
+    constants : tuple
+        The kernel's leading arguments: (maps' params, ito_correction, dexp⁻¹ coefficients,
+        tableau, plan).
+    """
+
+    compiled = True
+
+    def __init__(self, numpy: NumpyStepper, kernel, constants: tuple):
+        self.numpy, self.kernel, self.constants = numpy, kernel, constants
+        self.solver, self.sde, self.plan, self.q = numpy.solver, numpy.sde, numpy.plan, numpy.q
+        self.uses_I10, self.uses_iterated = numpy.uses_I10, numpy.uses_iterated
+
+    def __repr__(self) -> str:
+        return f"LaneStepper({self.describe()}, {self.sde!r})"
+
+    def workspace(self, n_paths: int) -> tuple:
+        """The kernel's scratch for ``n_paths`` paths: (vectors, stages) of :func:`srkmk._lanes.workspace`,
+        and the per-path first non-finite step and flags, (n_paths,) int each."""
+        sde, action = self.sde, self.sde.action
+        vectors, stages = _lanes.workspace(self.solver.form == "srkmk", action.algebra.dim,
+                                           int(np.prod(sde.state_shape)), sde.n_noise, self.plan.tableau.stages,
+                                           action.kernel.matrix_size(action.algebra))
+        return vectors, stages, np.empty(n_paths, dtype=np.int64), np.empty(n_paths, dtype=np.int64)
+
+    def advance(self, y: np.ndarray, inc: Increments, trajectory: np.ndarray | None = None,
+                where: tuple[range, int] = (range(0), 0)) -> np.ndarray:
+        """As :meth:`NumpyStepper.advance`, by the compiled kernel."""
+        y = _checked_advance(self, y, inc, trajectory)
+        return self.advance_unchecked(y, inc, trajectory, where, self.workspace(y.shape[0]))
+
+    def advance_unchecked(self, y, inc, trajectory, where, work):
+        """:meth:`advance` on checked arguments: ``y`` a C-contiguous float array, which the kernel
+        overwrites, and ``work`` from :meth:`workspace` for ``len(y)`` paths."""
         vectors, stages, bad, status = work
         P, S = y.shape[0], inc.steps
         Y = y.reshape(P, -1)
@@ -309,12 +363,12 @@ class Stepper:
             traj = _EMPTY3
         else:
             traj = trajectory.reshape(S, P, Y.shape[1]) if direct else np.empty((S, P, Y.shape[1]))
-        entry(*constants, inc.h, Y, np.ascontiguousarray(inc.dW), I10, area, general, traj, bad, status,
-              vectors, stages)
+        self.kernel(*self.constants, inc.h, Y, np.ascontiguousarray(inc.dW), I10, area, general, traj, bad, status,
+                    vectors, stages)
 
         if (bad >= 0).any():
             first = bad[bad >= 0].min()
-            self._raise_nonfinite(np.flatnonzero(bad == first), int(first), inc.h, where)
+            _raise_nonfinite(self, np.flatnonzero(bad == first), int(first), inc.h, where)
         flags = np.bitwise_or.reduce(status)
         if flags & _lanes.SINGULAR:
             _raise_singular(self.sde.action.algebra.name)
@@ -324,22 +378,45 @@ class Stepper:
             trajectory[...] = traj.reshape(trajectory.shape)
         return y
 
-    def describe(self) -> str:
-        """The solver in words, e.g. "gSRK1 (SRI2, q = 1)" or "SRK1 (SRI2, ambient)"."""
-        s = self.solver
-        if s.form == "ambient":
-            detail = "ambient"
-        else:
-            detail = "closed-form dexp⁻¹" if self.q is None else f"q = {self.q}"
-        return f"{s.label} ({s.scheme.name}, {detail})"
+    def step(self, y: np.ndarray, h: float, dW: np.ndarray, I10=None, I=None) -> np.ndarray:
+        """One step of the vectorised numpy path (:meth:`NumpyStepper.step`)."""
+        return self.numpy.step(y, h, dW, I10, I)
 
-    def _raise_nonfinite(self, paths_bad, n, h, where):
-        paths, first_step = where
-        index = [paths[p] if len(paths) else int(p) for p in paths_bad[:5]]
-        more = f" and {len(paths_bad) - 5} more" if len(paths_bad) > 5 else ""
-        step = first_step + n + 1
-        raise FloatingPointError(
-            f"the solution of {self.describe()} became NaN or inf at step {step} (t = {step * h:.6g}) on "
-            f"path(s) {index}{more}: the SDE may blow up, a map may return NaN, or h = {h:.3g} is too large "
-            "for it; try a smaller step."
+    def describe(self) -> str:
+        """The solver in words (:meth:`NumpyStepper.describe`)."""
+        return self.numpy.describe()
+
+
+def _checked_advance(stepper: Stepper, y, inc, trajectory) -> np.ndarray:
+    """The states ``y`` of :meth:`Stepper.advance` as a fresh float array, its arguments checked."""
+    y = check.real_array("y", y)
+    shape = stepper.sde.state_shape
+    if y.ndim == 0 or y.shape[1:] != shape:
+        raise ValueError(f"`y` must have shape (paths, *state_shape) = (paths, *{shape}), got {y.shape}.")
+    check.instance("inc", inc, Increments, "BrownianPaths(...).increments()")
+    m, uses_I10 = stepper.sde.n_noise, stepper.uses_I10
+    if inc.dW.shape[0] != y.shape[0] or inc.dW.shape[2] != m or (uses_I10 and inc.I10 is None):
+        raise ValueError(
+            f"`inc` must hold increments (paths, steps, m) for the {y.shape[0]} paths of `y` and m = "
+            f"{m}{' with I10' if uses_I10 else ''}, got dW of shape {inc.dW.shape}"
+            f"{' and no I10' if uses_I10 and inc.I10 is None else ''}."
         )
+    if trajectory is not None and (not isinstance(trajectory, np.ndarray)
+                                   or trajectory.shape != (inc.steps,) + y.shape):
+        raise ValueError(f"`trajectory` must be an array of shape (steps, *y.shape) = "
+                         f"{(inc.steps,) + y.shape}, or None; got {getattr(trajectory, 'shape', trajectory)}.")
+    if trajectory is not None and not trajectory.flags.writeable:
+        raise ValueError("`trajectory` must be a writeable array; pass np.empty((steps, *y.shape)) or None.")
+    return np.array(y, dtype=float, order="C")
+
+
+def _raise_nonfinite(stepper: Stepper, paths_bad, n, h, where):
+    paths, first_step = where
+    index = [paths[p] if len(paths) else int(p) for p in paths_bad[:5]]
+    more = f" and {len(paths_bad) - 5} more" if len(paths_bad) > 5 else ""
+    step = first_step + n + 1
+    raise FloatingPointError(
+        f"the solution of {stepper.describe()} became NaN or inf at step {step} (t = {step * h:.6g}) on "
+        f"path(s) {index}{more}: the SDE may blow up, a map may return NaN, or h = {h:.3g} is too large "
+        "for it; try a smaller step."
+    )

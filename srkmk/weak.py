@@ -33,7 +33,7 @@ from .ensemble import Statistics, check_functional, functional_values
 from .integrate import plan_task
 from .maps import AffineMaps
 from .sde import ManifoldSDE
-from .solver import Solver, Stepper
+from .solver import NumpyStepper, Solver
 
 #: A level counts as resolved when its error is at least this many half-widths.
 RESOLUTION = 2.0
@@ -366,6 +366,6 @@ def quadrature_mean(sde: ManifoldSDE, solver: Solver, y0, T: float, n_steps: int
     h = check.positive_float("T", T) / n_steps
     weights, dW, I10 = gauss_hermite_increments(h, nodes)
     base = np.broadcast_to(np.eye(sde.state_shape[0]), (len(weights),) + sde.state_shape)
-    step = Stepper(solver, sde).step(np.ascontiguousarray(base), h, dW, I10)  # M for every node
+    step = NumpyStepper(solver, sde).step(np.ascontiguousarray(base), h, dW, I10)  # M for every node
     M = np.einsum("p,pij->ij", weights, step)
     return np.linalg.matrix_power(M, n_steps) @ y0

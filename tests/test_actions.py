@@ -4,6 +4,8 @@ Every action is checked against an independent formula: finite differences for t
 generator and its Jacobian, and an explicit group-level computation (scipy's expm of the
 hat matrix, the SE(3) matrix product) for the action axiom.
 """
+import pickle
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -228,3 +230,19 @@ def test_se3_dual_casimirs_after_many_steps():
     assert np.max(np.abs(c2 - c2_0) / p_norm**2) <= 1e-12
     # and the state did move a lot, so the invariance is not trivial
     assert np.min(pi_norm / np.linalg.norm(y0[:, :3], axis=1)) > 2
+
+
+def test_each_built_in_action_holds_the_compiled_record_that_fits_it():
+    # the record of a compiled action (srkmk._lanes.LaneAction) says which algebra and states it takes
+    expected = {"translation": translation(3), "so3_left": left_multiplication(so3, columns=2),
+                "se3_dual": se3_dual(), "so_left": left_multiplication(so(4)),
+                "gl_left": left_multiplication(srkmk.gl(3), columns=2), "isospectral": isospectral(3)}
+    for name, action in expected.items():
+        assert action.kernel.name == name and action.kernel.fits(action.algebra, action.state_shape)
+        assert pickle.loads(pickle.dumps(action.kernel)) is action.kernel  # by name, not its compiled functions
+    assert srkmk.rotation().kernel is expected["so3_left"].kernel
+    assert left_multiplication(se3).kernel is None
+    rotation = srkmk.rotation()
+    with pytest.raises(ValueError, match="`kernel` must be the compiled implementation"):
+        srkmk.Action("rotation with se(3)*'s kernel", so3, (3,), rotation.act, rotation.generator,
+                     kernel=se3_dual().kernel)

@@ -30,7 +30,7 @@ import srkmk as sk
 import srkmk.book as skb
 from srkmk.studies import verdict
 from srkmk.weak import quadrature_mean
-from srkmk.solver import Stepper
+from srkmk.solver import plan_stepper
 from srkmk.sri import sri_step
 
 PACKAGE = Path(sk.__file__).resolve().parent
@@ -112,7 +112,7 @@ SDE2 = affine_sde(SO3, m=2)
 PATHS = sk.BrownianPaths(4, 1, 1.0, 8, seed=1)
 PATHS2 = sk.BrownianPaths(4, 2, 1.0, 8, seed=1)
 INC = PATHS.increments()
-STEPPER = Stepper(sk.Solver("SRIW1"), SDE)
+STEPPER = plan_stepper(sk.Solver("SRIW1"), SDE)
 STATS = sk.Statistics.of(np.arange(6.0).reshape(3, 2))
 STUDY = sk.strong_convergence(SDE, np.eye(3), 1.0, {"gEM": sk.Solver("EM")}, [1, 2], sk.Solver("SRIW1"), 4,
                               n_paths=4, n_bootstrap=100)
@@ -220,7 +220,7 @@ ENTRIES = [
     Entry("Solver", sk.Solver, {"scheme": "SRI2", "form": "srkmk", "q": 1, "ito_correction": True},
           {"scheme": name_choice(), "form": name_choice(), "q": nonnegative_int(optional=True),
            "ito_correction": flag()}),
-    Entry("Stepper", Stepper, {"solver": sk.Solver("SRI2"), "sde": SDE},
+    Entry("plan_stepper", plan_stepper, {"solver": sk.Solver("SRI2"), "sde": SDE},
           {"solver": instance(), "sde": instance()}),
     Entry("Solver.step", sk.Solver("SRIW1").step, {"sde": SDE, "y": np.tile(np.eye(3), (4, 1, 1)), "h": 0.125,
                                                   "dW": INC.dW[:, 0], "I10": INC.I10[:, 0], "I": None},

@@ -7,6 +7,8 @@ propagated over 32 steps by flows with O(1) Lipschitz constants. We require 1e-1
 """
 from __future__ import annotations
 
+import builtins
+import dis
 import json
 import os
 import subprocess
@@ -21,10 +23,11 @@ from scipy.linalg import expm_frechet
 import srkmk as sk
 from srkmk import _jit
 from srkmk import _lanes_matrix as lm
-from srkmk._lanes import LANES, OUTSIDE, _copy, workspace
+from srkmk import _lanes
+from srkmk._lanes import L_SCRATCH, LANES, OUTSIDE, S_SQUARINGS, _copy, workspace
 from srkmk.integrate import plan_task
 from srkmk.lie import _dexpinv_coefficients
-from srkmk.solver import _EMPTY3, _EMPTY4, Stepper
+from srkmk.solver import _EMPTY3, _EMPTY4, NumpyStepper, plan_stepper
 
 pytestmark = pytest.mark.skipif(not _jit.AVAILABLE, reason="numba is not available")
 
@@ -34,12 +37,11 @@ def fused_and_generic(sde, y0, solver, n_steps=32, n_paths=4, seed=3, T=0.5):
     path = sk.BrownianPaths(n_paths, sde.n_noise, T, n_steps, seed)
     task = plan_task(sde, y0, [(solver, n_steps)], path)
     stepper = task.steppers[0]
-    assert stepper.fused is not None, "expected the compiled path"
+    assert stepper.compiled, "expected the compiled path"
     (grids,) = path.blocks(range(n_paths), n_steps, (1,), I10=stepper.uses_I10, areas=stepper.uses_iterated)
     y = task.initial_states(range(n_paths))
     fused = stepper.advance(y.copy(), grids[1])
-    stepper.fused = None
-    generic = stepper.advance(y.copy(), grids[1])
+    generic = NumpyStepper(solver, sde).advance(y.copy(), grids[1])
     return fused, generic
 
 
@@ -235,11 +237,18 @@ def test_lanes_are_bit_identical_across_chunkings_and_workers(name, solver):
 
 def _kernel_call(sde, solver, Y, dW, I10):
     """One call of the compiled kernel of ``solver`` on given states and increments: (Y, bad, status)."""
-    stepper = Stepper(solver, sde)
-    entry, constants = stepper.fused
+    stepper = plan_stepper(solver, sde)
     vectors, stages, bad, status = stepper.workspace(Y.shape[0])
-    entry(*constants, 2.0**-6, Y, dW, I10, _EMPTY4, False, _EMPTY3, bad, status, vectors, stages)
+    stepper.kernel(*stepper.constants, 2.0**-6, Y, dW, I10, _EMPTY4, False, _EMPTY3, bad, status, vectors, stages)
     return Y, bad, status
+
+
+def test_the_template_binds_exactly_its_free_names():
+    # the names of _advance that are neither this module's globals nor builtins are those that
+    # lane_kernel binds, and its docstring documents (TEMPLATE_NAMES)
+    loaded = {i.argval for i in dis.get_instructions(_lanes._advance) if i.opname == "LOAD_GLOBAL"}
+    assert loaded - set(vars(_lanes)) - set(dir(builtins)) == set(_lanes.TEMPLATE_NAMES)
+    assert all(f"``{name}``" in _lanes.lane_kernel.__doc__ for name in _lanes.TEMPLATE_NAMES)
 
 
 def test_a_helper_called_from_python_raises_and_python_callable_compiles_it():
@@ -324,8 +333,8 @@ def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
         sym, Y0 = _sym4()  # and a kernel of srkmk._lanes_matrix
         ys.append(sk.solve(sym, Y0, 0.25, 2.0**-6, sk.Solver("SRIW1"), n_paths=70, seed=5))
         np.save(r"{out}", np.concatenate([y.ravel() for y in ys]))
-        kernels = [_lanes.ENTRY_POINTS["se3_dual", v] for v in ("series", "closed", "ambient")]
-        kernels.append(_lanes_matrix.ENTRY_POINTS["isospectral", "series"])
+        kernels = [_lanes.SE3_DUAL.kernels[v] for v in ("series", "closed", "ambient")]
+        kernels.append(_lanes_matrix.ISOSPECTRAL.kernels["series"])
         print(json.dumps([sum(k.stats.cache_hits.values()) for k in kernels]))
     """)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
@@ -351,7 +360,7 @@ def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
 
 def _lane_scratch(n):
     # the lane scratch lw of the kernels' workspace for n × n matrices
-    return workspace(True, n * n, n * n, 1, 1, n)[1][5][6:]
+    return workspace(True, n * n, n * n, 1, 1, n)[1][-1][L_SCRATCH:]
 
 
 def _to_lanes(matrices):
@@ -371,14 +380,15 @@ def test_lane_exponential_and_its_derivative_match_scipy_at_every_scale(n):
     H = rng.standard_normal((LANES, n, n))
     lw = _lane_scratch(n)
     E, L = np.zeros(n * n * LANES), np.zeros(n * n * LANES)
-    _jit.python_callable(lm._expm_frechet)(_to_lanes(X), _to_lanes(H), E, L, n, lw, lw[19])
-    assert lw[19].max() >= 7 and lw[19].min() == 0  # paths squared and paths not
+    squarings = lw[S_SQUARINGS]
+    _jit.python_callable(lm._expm_frechet)(_to_lanes(X), _to_lanes(H), E, L, n, lw, squarings)
+    assert squarings.max() >= 7 and squarings.min() == 0  # paths squared and paths not
     for p in range(LANES):
         want_E, want_L = expm_frechet(X[p], H[p])
         assert np.abs(_from_lanes(E, n)[p] - want_E).max() <= 1e-13 * np.abs(want_E).max()
         assert np.abs(_from_lanes(L, n)[p] - want_L).max() <= 1e-13 * np.abs(want_L).max()
     exp_alone = np.zeros_like(E)
-    _jit.python_callable(lm._expm)(_to_lanes(X), exp_alone, n, lw, lw[19])
+    _jit.python_callable(lm._expm)(_to_lanes(X), exp_alone, n, lw, squarings)
     assert np.array_equal(exp_alone, E)  # one algorithm (scipy's batched expm is the less accurate
     # one here: 1.6e-13 against 3.4e-15 on the path of norm 26, against 40 digits of mpmath)
 
@@ -390,7 +400,7 @@ def test_lane_dexp_and_series_match_the_library(algebra):
     v, dv, h = (0.4 * rng.standard_normal((LANES, d)) for _ in range(3))
     lanes = [np.ascontiguousarray(a.T).ravel() for a in (v, dv, h)]
     lw, out, fl = _lane_scratch(n), np.zeros(d * LANES), np.zeros(LANES, dtype=np.int64)
-    _jit.python_callable(lm._dexp)(skew, lanes[0], lanes[2], out, lw, lw[19])
+    _jit.python_callable(lm._dexp)(skew, lanes[0], lanes[2], out, lw, lw[S_SQUARINGS])
     assert relerr(out.reshape(d, LANES).T, sk.dexp(algebra, v, h)) <= 1e-13
     coeffs = np.array(_dexpinv_coefficients(6))
     _jit.python_callable(lm._series)(skew, coeffs, lanes[0], lanes[2], out, fl, lw)

@@ -43,7 +43,7 @@ def test_generator_against_the_equation(field, alpha, sigma):
     assert np.allclose(sde.f0(m), field + alpha * np.cross(m, field), atol=1e-15, rtol=0)
     for k, e in enumerate(np.eye(3)):
         assert np.allclose(sde.f[k](m), sigma * (e + alpha * np.cross(m, e)), atol=1e-15, rtol=0)
-    assert sde.compiled is not None and sde.action.kernel == "so3_left"
+    assert sde.compiled is not None and sde.action.kernel.name == "so3_left"
 
 
 def test_noise_does_not_commute():

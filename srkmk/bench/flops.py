@@ -25,7 +25,7 @@ import numpy as np
 from .. import _jit, _lanes
 from ..brownian import BrownianPaths
 from ..models.auv import auv_initial_value, auv_sde
-from ..solver import _EMPTY3, _EMPTY4, Solver, Stepper
+from ..solver import _EMPTY3, _EMPTY4, Solver, plan_stepper
 
 
 class Counted(float):
@@ -86,10 +86,10 @@ def _count_in_this_process(scheme: str, form: str, q) -> dict:
     sde = auv_sde()
     _jit.AVAILABLE = True  # let the Stepper plan the compiled path; its kernels stay Python here
     try:
-        stepper = Stepper(Solver(scheme, form=form, q=q), sde)
+        stepper = plan_stepper(Solver(scheme, form=form, q=q), sde)
     finally:
         _jit.AVAILABLE = False
-    entry, constants = stepper.fused
+    entry, constants = stepper.kernel, stepper.constants
     entry.__globals__["math"] = counting  # the kernel is a copy of _lanes._advance with globals of its own
     P, S = _lanes.LANES, 2
     (grids,) = BrownianPaths(P, 1, S * 2.0**-10, S, seed=1).blocks(range(P), S, (1,), I10=stepper.uses_I10)
