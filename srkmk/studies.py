@@ -273,7 +273,7 @@ class StudyRecord:
 
         if legend not in ("inside", "outside"):
             raise ValueError(f"`legend` must be 'inside' or 'outside' (right of the axes), got {legend!r}.")
-        ax = plt.subplots(figsize=(6.4, 4.4))[1] if ax is None else ax
+        ax = plt.subplots()[1] if ax is None else ax   # size: the style's (srkmk.book.STYLE)
         for res in self.schemes.values():
             dt, err = np.array(res.dt), np.array(res.errors)
             bar, ok = res.bars()
@@ -290,14 +290,15 @@ class StudyRecord:
 
 def log_axes(ax, ylabel: str, legend_title: str, legend: str = "inside"):
     """Finish a convergence plot: log–log axes against the step size Δ (base 2), grid, legend
-    inside the axes or right of them (``legend="outside"``)."""
+    inside the axes or right of them (``legend="outside"``), at the style's legend size
+    (``srkmk.book.STYLE``'s constrained layout keeps an outside legend within the figure's width)."""
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel(r"step size $\Delta$")
     ax.set_ylabel(ylabel)
     ax.grid(True, which="major", alpha=0.3)
     where = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0)} if legend == "outside" else {}
-    ax.legend(fontsize=8, title=legend_title, title_fontsize=8, **where)
+    ax.legend(title=legend_title, **where)
     return ax
 
 

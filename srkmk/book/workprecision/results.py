@@ -140,7 +140,7 @@ class WorkPrecision:
 
         if x not in ("seconds", "dt"):
             raise ValueError(f"`x` must be 'seconds' or 'dt', got {x!r}.")
-        ax = plt.subplots(figsize=(7.5, 4.6))[1] if ax is None else ax
+        ax = plt.subplots()[1] if ax is None else ax   # size: the style's (srkmk.book.STYLE)
         styles = {"compiled": "-", "numpy": "--", "baseline": ":"}
         # one colour per scheme (tableau, form, q): its implementations differ in line style only
         schemes = list(dict.fromkeys((r.scheme, r.form, r.q) for r in self.methods.values()))
@@ -161,13 +161,14 @@ class WorkPrecision:
         ax.grid(True, which="major", alpha=0.3)
         return ax
 
-    def legend(self, fig):
-        """One legend for the figure, outside the axes, on the right."""
+    def legend(self, fig, ncol: int = 3):
+        """One legend for the figure, below the axes in ``ncol`` columns, so that all its
+        entries read at the page's width (the figure grows downwards, not sideways)."""
         handles, labels = fig.axes[0].get_legend_handles_labels()
-        title = ("colour: scheme; line: implementation\nsolid: compiled, dashed: numpy path,\n"
-                 "dotted: numpy baseline") if self.kind == "strong" else "compiled"
-        return fig.legend(handles, labels, fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5),
-                          title=title, title_fontsize=7)
+        title = ("colour: scheme; line: implementation (solid: compiled, dashed: numpy path, "
+                 "dotted: numpy baseline)") if self.kind == "strong" else "compiled"
+        return fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+                          ncol=min(ncol, len(labels)), title=title)
 
 
 def _latex_power(x: float) -> str:
