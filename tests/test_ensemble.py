@@ -10,6 +10,7 @@ import os
 import signal
 import threading
 import time
+import uuid
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from fractions import Fraction
 
@@ -122,25 +123,46 @@ def test_dask_expectation_equals_the_exact_mean_of_the_final_states(problem, cli
         assert s.count == 1200 and s.half_width().shape == (6,)
 
 
-def test_a_killed_worker_is_retried_and_the_result_is_unchanged(problem, client):
-    sde, y0, _, _, _ = problem
-    # enough work (about 2 s on two workers) that the kill lands while chunks are in flight
-    path = sk.BrownianPaths(20_000, 1, 1.0, 2**10, seed=12)
-    runs = [(sk.Solver("SRIW1"), 2**10)]
-    serial = sk.simulate(sde, y0, runs, path, workers=2)
+def test_a_killed_worker_is_retried_and_the_result_is_unchanged(client):
+    from distributed import Event, Queue, get_worker
+
+    base, token = sk.auv_sde(), uuid.uuid4().hex
+    release, entered = Event(f"release-{token}"), Queue(f"entered-{token}")
+    held = {"waited": False}
+
+    def f0(y):  # on a worker, the first call sends the worker's pid and waits for `release`
+        if not held["waited"]:
+            try:
+                get_worker()
+            except ValueError:  # not on a worker: the check at the call, and the serial run
+                return base.f0(y)
+            Queue(f"entered-{token}").put(os.getpid())
+            Event(f"release-{token}").wait(timeout=120)
+            held["waited"] = True
+        return base.f0(y)
+
+    sde, y0 = sk.ManifoldSDE(base.action, f0, base.f, base.f_jvp), sk.auv_initial_value()
+    path = sk.BrownianPaths(1000, 1, 1.0, 2**4, seed=12)
+    runs = [(sk.Solver("SRIW1"), 2**4)]
+    serial = sk.simulate(sde, y0, runs, path, workers=1)
     out = {}
-    thread = threading.Thread(target=lambda: out.update(r=sk.simulate(sde, y0, runs, path, executor=client,
-                                                                        chunk_paths=500)))
+
+    def run():
+        try:
+            out["r"] = sk.simulate(sde, y0, runs, path, executor=client, chunk_paths=250)
+        except BaseException as error:  # raised again below, in the test's thread
+            out["error"] = error
+
+    thread = threading.Thread(target=run)
     thread.start()
-    deadline = time.time() + 60
-    while time.time() < deadline and not any(client.processing().values()):
-        time.sleep(0.05)
-    time.sleep(0.3)
-    victim = next(iter(client.run(os.getpid).items()))[1]
+    # the victim is a worker that holds a chunk of this run unfinished: the run cannot be over
+    victim = entered.get(timeout=60)
     os.kill(victim, signal.SIGKILL)
-    assert thread.is_alive()  # the run was not over when its worker died
+    release.set()
     thread.join(timeout=300)
     assert not thread.is_alive()
+    if "error" in out:
+        raise out["error"]
     assert _same(out["r"], serial)
     # a new worker process takes its place, once the scheduler has noticed the death
     deadline = time.time() + 60
