@@ -100,7 +100,8 @@ def _se3_matrix(omega):
 
 
 def _se3_dual_apply(G, y):
-    """Λ((R, r), (π, p)) = (Rπ + r × Rp, Rp), written out directly (MATH §8)."""
+    """Λ((R, r), (π, p)) = (Rπ + r × Rp, Rp), written out directly (chapter 4,
+    notebooks/04_examples_sym_se3star.ipynb, "The dual se(3)* of the Euclidean algebra")."""
     R, r = G[..., :3, :3], G[..., :3, 3]
     Rpi = np.einsum("pij,pj->pi", R, y[:, :3])
     Rp = np.einsum("pij,pj->pi", R, y[:, 3:])
@@ -166,7 +167,8 @@ def test_action_axiom(name):
 
 
 def test_se3_dual_generator_formula():
-    """λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p), MATH §8, written out with numpy.cross."""
+    """λ_*(ω, u)(π, p) = (ω×π + u×p, ω×p), written out with numpy.cross (chapter 4,
+    notebooks/04_examples_sym_se3star.ipynb, "The dual se(3)* of the Euclidean algebra")."""
     rng = np.random.default_rng(3)
     v, y = rng.standard_normal((P, 6)), rng.standard_normal((P, 6))
     w, u, pi, p = v[:, :3], v[:, 3:], y[:, :3], y[:, 3:]

@@ -1,7 +1,9 @@
-"""Tests on the underwater vehicle of Sec. 4 (MATH §8): Casimirs, all solvers run, and strong
-convergence of SRKMK to the solution of Eq. (1) — with the Itô correction at orders 0.5, 1,
-1.5; without it (the paper-literal Eq. (5)) not at all; and gSRK1.5 with the paper's q = 1
-below order 1.5 (MATH §2, §4).
+"""Tests on the underwater vehicle of Sec. 4 (chapter 5, notebooks/05_underwater_vehicle.ipynb,
+"The model"): Casimirs, all solvers run, and strong convergence of SRKMK to the solution of
+Eq. (1) — with the Itô correction at orders 0.5, 1, 1.5; without it (the paper-literal Eq. (5))
+not at all (chapter 1, notebooks/01_theory.ipynb, "Numerical check: without the correction SRKMK
+solves a different SDE"); and gSRK1.5 with the paper's q = 1 below order 1.5 (chapter 2,
+notebooks/02_truncation.ipynb, "Why q = 1 is not enough for order 1.5").
 
 Run with ``pytest -s`` to see the measured orders and their bootstrap 95% intervals.
 """
@@ -49,7 +51,8 @@ def test_gsrk1_keeps_casimirs(casimir_runs):
     d1, d2 = _casimir_drift(g)
     print(f"\ngSRK1 Casimir drift: {d1:.2e}, {d2:.2e}")
     # Every step is an exact group action, which leaves C_1 = 2, C_2 = 4 invariant: only
-    # rounding of 1024 steps accumulates (MATH §8 measured < 2e-15); 1e-12 is the brief's bound.
+    # rounding of 1024 steps accumulates (measured < 2e-15; chapter 5's "The paper's Figure 2: the
+    # Casimirs along one path" shows the same); 1e-12 is the bound of the book's claim tables.
     assert d1 <= 1e-12 and d2 <= 1e-12
     # the state did evolve (the check is not vacuous)
     assert np.abs(g[-1] - g[0]).max() > 0.1
@@ -59,8 +62,10 @@ def test_ambient_srk1_drifts_off_casimirs(casimir_runs):
     _, a = casimir_runs
     d1, d2 = _casimir_drift(a)
     print(f"\nSRK1 (ambient) Casimir drift: {d1:.2e}, {d2:.2e}")
-    # The ambient scheme's local error is O(h^1.5) in an arbitrary direction of R^6; MATH §8
-    # measured |ΔC| ~ 2e-3..5e-3 at h = 2^-10, so 1e-8 is a very safe lower bound.
+    # The ambient scheme's local error is O(h^1.5) in an arbitrary direction of R^6, so it leaves
+    # the level sets of the Casimirs (chapter 5, "The paper's Figure 2: the Casimirs along one
+    # path", measures the drift against Δ); measured |ΔC| ~ 2e-3..5e-3 at h = 2^-10, so 1e-8 is
+    # a very safe lower bound.
     assert d1 >= 1e-8 and d2 >= 1e-8
 
 
@@ -164,7 +169,9 @@ def test_orders_are_ordered(study):
 @pytest.mark.parametrize("scheme", ["gEM", "gSRK1", "gSRK1.5"])
 def test_paper_literal_variant_does_not_converge(study, scheme):
     """Without ½ Σ Dg_i[g_i] (the paper's Eq. (5) as printed) SRKMK converges to a different
-    process: the errors against the solution of Eq. (1) stay flat (MATH §2: ~0.27-1.7)."""
+    process: the errors against the solution of Eq. (1) stay flat (chapter 1,
+    notebooks/01_theory.ipynb, "Numerical check: without the correction SRKMK solves a different
+    SDE")."""
     s = study.schemes[f"{scheme} paper"]
     good = study.schemes[scheme]
     # measured: finest/coarsest error ratio 0.98-1.07, slopes -0.02..0.01, errors ~1.6
@@ -177,8 +184,9 @@ def test_paper_literal_variant_does_not_converge(study, scheme):
 
 
 def test_gsrk15_paper_q1_is_below_order_15(study):
-    """MATH §4: with q = 1 (the paper's rule q ≥ 2γ − 2) gSRK1.5 is only order ≈ 1.0-1.16,
-    while the default q = 2 keeps ≈ 1.44."""
+    """With q = 1 (the paper's rule q ≥ 2γ − 2) gSRK1.5 is only order ≈ 1.0-1.16, while the
+    default q = 2 keeps ≈ 1.44 (chapter 2, notebooks/02_truncation.ipynb, "What reproduces and
+    what does not" and "Why q = 1 is not enough for order 1.5")."""
     q1, q2 = study.schemes["gSRK1.5 q=1"], study.schemes["gSRK1.5"]
     print(f"\ngSRK1.5 q=1: {q1.order:.3f} {q1.order_ci};  q=2: {q2.order:.3f} {q2.order_ci}")
     # measured q=1 1.06-1.08 (CI upper <= 1.11) and q2 - q1 = 0.37-0.41 over seeds 0-3;
@@ -215,7 +223,8 @@ def test_convergence_orders_many_paths(sde):
     # q=1: clearly below 1.35 and separated from q=2 by the bootstrap intervals
     assert s["gSRK1.5 q=1"].order < 1.25
     assert s["gSRK1.5 q=1"].order_ci[1] < s["gSRK1.5"].order_ci[0]
-    # at small h the q=1 order tends to 1 (MATH §4): the slope over the finest four levels
+    # at small h the q=1 order tends to 1 (chapter 2, "Why q = 1 is not enough for order 1.5":
+    # a local mean error of O(h²) caps the global order at 1): the slope over the finest four levels
     errs = np.array(s["gSRK1.5 q=1"].errors[-4:])
     dt = np.array(s["gSRK1.5 q=1"].dt[-4:])
     fine_slope = srkmk.fit_order(dt, errs)

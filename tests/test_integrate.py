@@ -16,7 +16,9 @@ def relerr(a, b):
     return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
 
 
-# --- SO(3) with constant commuting generators: SRKMK is exact (MATH §9.2) ---------------------
+# --- SO(3) with constant commuting generators: SRKMK is exact ----------------------------------
+# (chapter 3, notebooks/03_examples_rn_so3.ipynb, "An exactly solvable case: constant, commuting
+# coefficients")
 
 AXIS = np.array([1.0, -2.0, 0.5]) / np.linalg.norm([1.0, -2.0, 0.5])
 ALPHA, BETA = 0.7, 1.3
@@ -64,7 +66,8 @@ def test_so3_exactness_is_not_trivial():
     assert np.abs(yT - exact).max() > 1e-6
 
 
-# --- Rⁿ by translation: SRKMK is plain SRK (MATH §9.1) ------------------------------------------
+# --- Rⁿ by translation: SRKMK is plain SRK ------------------------------------------------------
+# (chapter 3, notebooks/03_examples_rn_so3.ipynb, "Rⁿ acted on by translation")
 
 _A = np.array([[0.3, -1.0, 0.2], [0.5, 0.1, -0.4], [-0.2, 0.6, 0.3]])
 
@@ -128,7 +131,8 @@ def test_rn_two_noises(scheme):
     assert relerr(a, b) <= 1e-11  # no f_jvp: finite differences, as above
 
 
-# --- Sym(n): isospectral flow with nonlinear so(n)-valued generators (MATH §9.3) ---------------
+# --- Sym(n): isospectral flow with nonlinear so(n)-valued generators ---------------------------
+# (chapter 4, notebooks/04_examples_sym_se3star.ipynb, "Isospectral flows on Sym(n)")
 
 N = 4
 _CM = np.diag([1.0, -0.5, 0.8, 2.0]) + 0.3 * np.ones((N, N))

@@ -1,5 +1,7 @@
 """Tests for srkmk.sde: the numerical directional derivative, the ambient coefficients of
-Eq. (1) on the AUV, and the Itô correction of the Lie-algebra SDE (MATH §1-2)."""
+Eq. (1) on the AUV, and the Itô correction of the Lie-algebra SDE (chapter 1,
+notebooks/01_theory.ipynb: "The SDE on the manifold", Eq. nb01-eq-sde, and "Theorem 2.1 and the
+Itô correction", Eq. nb01-eq-lie-sde)."""
 import numpy as np
 import pytest
 
