@@ -1,5 +1,11 @@
-"""Strong orders of EM, SRI2 and SRIW1 on a scalar SDE with a known solution (MATH §5, §7),
-and the argument validation of ``solve``/``Solver``.
+"""Strong orders of EM, SRI2 and SRIW1 on a scalar SDE with a known solution, and the argument
+validation of ``solve``/``Solver``.
+
+The schemes are Rößler's (2010) SRI schemes (chapter 1, notebooks/01_theory.ipynb, "Rößler's SRI
+schemes for one noise", Eq. nb01-eq-sri); the strong error E|X(T) − X_h(T)| and its fitted order
+are the paper's Eq. (6) with a bootstrap interval over paths, as in chapter 1's "Numerical check:
+without the correction SRKMK solves a different SDE". The test equation is chapter 3's with b = 0
+(notebooks/03_examples_rn_so3.ipynb, "Rⁿ acted on by translation"; Kloeden & Platen 1992).
 
 The SDE (Itô)  dX = −a² sin X cos³X dt + a cos²X dW  has X(t) = arctan(a W_t + tan X_0)
 (Itô's formula: with f(w) = arctan(w + c), f' = cos²X and ½ f'' = −sin X cos³X).

@@ -6,7 +6,9 @@ Order conditions source (verified line by line before asserting):
     In Julia, ``sum(β' * B)`` is β·(B e), ``(B * e).^2`` is elementwise, and
     ``β' * B₁ * (B₁ * e)`` is β·(B₁(B₁ e)).  Conditions 1–9 give strong order 1.0,
     conditions 1–25 strong order 1.5.
-Tableau coefficients cross-checked against the same file's ``constructSRIW1`` and MATH.md §5.
+Tableau coefficients cross-checked against the same file's ``constructSRIW1`` and Rößler (2010),
+as chapter 1 states them (notebooks/01_theory.ipynb, "Rößler's SRI schemes for one noise",
+Eq. nb01-eq-sri).
 
 All checks use exact rational arithmetic: each float entry is mapped to
 ``Fraction(x).limit_denominator(1000)`` (every coefficient is a rational with a small
@@ -134,7 +136,8 @@ def test_schemes_registry():
 
 
 def test_coefficients_match_sources():
-    """SRIW1 exactly as StochasticDiffEq.jl constructSRIW1; SRI2 and EM as MATH.md §5."""
+    """SRIW1 exactly as StochasticDiffEq.jl constructSRIW1 (Rößler's SRI1W1); SRI2 and EM as
+    Rößler (2010) and chapter 1 (notebooks/01_theory.ipynb, "Rößler's SRI schemes for one noise")."""
     F = Fr
     z4 = [[F(0)] * 4 for _ in range(4)]
 
