@@ -249,6 +249,19 @@ def test_notebooks_cite_what_readers_have(notebook):
     assert sum("parameters" in tags for _, tags in code_cells(notebook)) == 1, notebook.name
 
 
+def test_code_cites_what_readers_have():
+    """Docstrings and comments of the library, its benchmark and the tests cite the paper, the
+    literature or a chapter of the book, never the developers' notes, which this repository does
+    not hold (MATH.md and its sections)."""
+    notes = re.compile(r"MATH(?:\.md|\s*§)")
+    sources = [p for folder in ("srkmk", "benchmarks", "tests") for p in sorted((ROOT / folder).rglob("*.py"))
+               if p != Path(__file__).resolve()]
+    found = [f"{p.relative_to(ROOT)}:{n}" for p in sources
+             for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if notes.search(line)]
+    assert sources, ROOT
+    assert found == []
+
+
 def test_one_build_command():
     """The reproduction page gives the one build command, with -W, and no other."""
     cells = json.loads((ROOT / "notebooks" / f"{REPRODUCTION}.ipynb").read_text(encoding="utf-8"))["cells"]
