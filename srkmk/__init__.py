@@ -6,6 +6,7 @@ The flat namespace is the integrator; see the modules for details:
 * :mod:`srkmk.actions` — group actions on Rⁿ, matrix groups, S², Sym(n), se(3)*
 * :mod:`srkmk.maps` — maps f_k as affine data or compiled row functions (the fast path)
 * :mod:`srkmk.sde` — the SDE (1) and its Lie-algebra form with the Itô correction
+* :mod:`srkmk.manifolds` — manifolds a state may be declared to lie on (checked at the door)
 * :mod:`srkmk.tableaux` — Euler–Maruyama, Rößler SRI2 and SRIW1 as data
 * :mod:`srkmk.sri` — the SRI step on Rⁿ, vectorised over paths
 * :mod:`srkmk.solver` — :class:`Solver` (scheme, form, truncation) and its planned step
@@ -33,6 +34,7 @@ from .integrate import simulate, solve
 from .levy import LEVY_AREA_METHODS, iterated_integrals, mr_areas, mr_terms
 from .lie import (DexpinvOperator, LieAlgebra, abelian, ad, bernoulli, dexp, dexpinv, dexpinv_derivative,
                   dexpinv_operator, gl, se3, so, so3)
+from .manifolds import Manifold, orthogonal_group, unit_sphere
 from .maps import AffineMaps, RowMaps
 from .models.auv import AUVParameters, auv_casimirs, auv_initial_value, auv_parameters, auv_sde
 from .sde import LieAlgebraSDE, ManifoldSDE, directional_derivative
@@ -48,6 +50,7 @@ __all__ = [
     "dexpinv_operator", "gl", "se3", "so", "so3",
     # the SDE and its maps
     "ManifoldSDE", "LieAlgebraSDE", "directional_derivative", "AffineMaps", "RowMaps",
+    "Manifold", "orthogonal_group", "unit_sphere",
     # schemes, solver and driver
     "EM", "SRI2", "SRIW1", "SCHEMES", "SRITableau", "get_scheme",
     "Solver", "DEFAULT_Q", "DEFAULT_Q_SEVERAL_NOISES", "simulate", "solve",

@@ -75,6 +75,7 @@ def plan_task(sde: ManifoldSDE, y0, runs, brownian: BrownianPaths, *, chunk_path
     if not isinstance(save_trajectory, bool):
         raise TypeError(f"`save_trajectory` must be True or False, got {save_trajectory!r}.")
     state = _initial_state(y0, sde.state_shape, brownian.n_paths)
+    sde.check_state("y0", state)
     check_executor(executor)
     factors = [brownian.n_steps // steps for _, steps in runs]
     m = sde.n_noise

@@ -22,6 +22,7 @@ import numpy as np
 from . import _validation as check
 from .actions import Action
 from .lie import dexpinv_operator
+from .manifolds import Manifold
 from .maps import AffineMaps, RowMaps
 
 _FD_SCALE = np.finfo(float).eps ** (1.0 / 3.0)
@@ -98,6 +99,10 @@ class ManifoldSDE:
     compiled : AffineMaps or RowMaps, optional
         The same maps in a form the compiled integrator reads (:mod:`srkmk.maps`); use
         :meth:`affine` or :meth:`from_rows` to build an SDE with it.
+    manifold : Manifold, optional
+        The manifold the states lie on, e.g. :func:`srkmk.unit_sphere` for the rotation of R³.
+        Given, :func:`srkmk.simulate` and :func:`srkmk.solve` refuse an initial value off it
+        (:meth:`check_state`); None (the default) integrates on the orbit of whatever y0 is given.
     """
 
     action: Action
@@ -105,6 +110,7 @@ class ManifoldSDE:
     f: tuple[Callable, ...]
     f_jvp: tuple[Callable, ...] | None = None
     compiled: AffineMaps | RowMaps | None = None
+    manifold: Manifold | None = None
 
     def __repr__(self) -> str:
         maps = {AffineMaps: "affine maps", RowMaps: "compiled row maps"}.get(type(self.compiled), "numpy maps")
@@ -133,6 +139,13 @@ class ManifoldSDE:
                     f"got {type(self.f_jvp).__name__}; pass None to use finite differences."
                 )
             object.__setattr__(self, "f_jvp", tuple(self.f_jvp))
+        if self.manifold is not None:
+            if not isinstance(self.manifold, Manifold):
+                raise TypeError(f"`manifold` must be a srkmk Manifold or None, got {type(self.manifold).__name__}; "
+                                "e.g. srkmk.unit_sphere().")
+            if self.manifold.state_shape not in (None, self.state_shape):
+                raise ValueError(f"`manifold` {self.manifold.name} holds states of shape {self.manifold.state_shape}, "
+                                 f"but {self.action.name} acts on states of shape {self.state_shape}.")
         if self.compiled is not None:
             if not isinstance(self.compiled, (AffineMaps, RowMaps)):
                 raise TypeError(f"`compiled` must be AffineMaps, RowMaps or None, got {type(self.compiled).__name__}.")
@@ -146,7 +159,7 @@ class ManifoldSDE:
                 )
 
     @classmethod
-    def affine(cls, action: Action, L, c=None) -> ManifoldSDE:
+    def affine(cls, action: Action, L, c=None, *, manifold: Manifold | None = None) -> ManifoldSDE:
         """The SDE with affine maps f_k(y) = L_k y + c_k (see :class:`srkmk.AffineMaps`).
 
         Parameters
@@ -155,6 +168,8 @@ class ManifoldSDE:
         L : array, shape (m + 1, d, D)
             Index 0 is the drift generator f_0; D is the flattened state size.
         c : array, shape (m + 1, d), optional
+        manifold : Manifold, optional
+            As in :class:`ManifoldSDE`.
         """
         check.instance("action", action, Action, "srkmk.se3_dual()")
         maps = AffineMaps(L, c)
@@ -166,19 +181,21 @@ class ManifoldSDE:
             )
         m = maps.n_noise
         return cls(action, maps.evaluate(0), tuple(maps.evaluate(k) for k in range(1, m + 1)),
-                   tuple(maps.jvp(k) for k in range(1, m + 1)), compiled=maps)
+                   tuple(maps.jvp(k) for k in range(1, m + 1)), compiled=maps, manifold=manifold)
 
     @classmethod
-    def from_rows(cls, action: Action, evaluate: Callable, jvp: Callable, params, n_noise: int) -> ManifoldSDE:
+    def from_rows(cls, action: Action, evaluate: Callable, jvp: Callable, params, n_noise: int, *,
+                  manifold: Manifold | None = None) -> ManifoldSDE:
         """The SDE with user maps written as row functions (see :class:`srkmk.RowMaps`).
 
         ``evaluate(k, y, params, out)`` writes f_k(y) and ``jvp(k, y, dy, params, out)``
-        writes Df_k(y)[dy] for one flattened state; srkmk compiles both with numba.
+        writes Df_k(y)[dy] for one flattened state; srkmk compiles both with numba. ``manifold``
+        is as in :class:`ManifoldSDE`.
         """
         check.instance("action", action, Action, "srkmk.se3_dual()")
         maps = RowMaps(evaluate, jvp, params, n_noise, action.algebra.dim)
         return cls(action, maps.evaluate_batch(0), tuple(maps.evaluate_batch(k) for k in range(1, n_noise + 1)),
-                   tuple(maps.jvp_batch(k) for k in range(1, n_noise + 1)), compiled=maps)
+                   tuple(maps.jvp_batch(k) for k in range(1, n_noise + 1)), compiled=maps, manifold=manifold)
 
     @property
     def n_noise(self) -> int:
@@ -193,6 +210,12 @@ class ManifoldSDE:
         if self.f_jvp is not None:
             return self.f_jvp[i](y, dy)
         return _central_difference(self.f[i], y, dy)
+
+    def check_state(self, argument: str, y: np.ndarray) -> None:
+        """Raise ValueError naming ``argument`` if a state of ``y`` (one state, or (paths,
+        *state_shape)) is off the declared :attr:`manifold`; nothing when none is declared."""
+        if self.manifold is not None:
+            self.manifold.check(argument, np.asarray(y, dtype=float).reshape((-1,) + self.state_shape))
 
     def check_maps(self, y: np.ndarray) -> None:
         """Evaluate every map once at the states ``y`` (paths, *state_shape) and check its output.

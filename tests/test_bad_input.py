@@ -205,9 +205,19 @@ ENTRIES = [
           {"action": instance(), "f0": a_callable(), "f": a_callable() + [("empty", ())],
            "f_jvp": a_callable(optional=True) + [("too many", (vector_field, vector_field))],
            "compiled": instance(optional=True)}),
+    Entry("unit_sphere", sk.unit_sphere, {"dim": 3}, {"dim": positive_int()}),
+    Entry("orthogonal_group", sk.orthogonal_group, {"n": 3, "special": True}, {"n": positive_int(), "special": flag()}),
+    Entry("Manifold", sk.Manifold,
+          {"name": "S²", "state_shape": (3,), "residual": vector_field, "tolerance": 1e-12, "fix": "normalise it"},
+          {"name": [("number", 3), ("empty", "")], "state_shape": [("int", 3), ("tuple with zero", (3, 0)), ("tuple of strings", ("3",))],
+           "residual": a_callable(), "tolerance": positive_real(), "fix": [("number", 3), ("None", None)]}),
+    Entry("ManifoldSDE.check_state", sk.models.sphere_sde().check_state, {"argument": "y0", "y": np.array([0.6, 0, 0.8])},
+          {"y": [("off the sphere", np.array([0.6, 0.0, 0.9])), ("zero", np.zeros(3))]},
+          expected_name={"y": "y0"}),
     Entry("ManifoldSDE.affine", sk.ManifoldSDE.affine, {"action": SO3, "L": np.zeros((2, 3, 9)), "c": None},
           {"action": instance(), "L": real_array(np.zeros((2, 3, 9))),
-           "c": real_array(np.zeros((2, 3)), optional=True)}),
+           "c": real_array(np.zeros((2, 3)), optional=True),
+           "manifold": instance(optional=True) + [("wrong shape", sk.unit_sphere())]}),
     Entry("ManifoldSDE.from_rows", sk.ManifoldSDE.from_rows,
           {"action": SO3, "evaluate": row_evaluate, "jvp": row_jvp, "params": np.zeros(1), "n_noise": 1},
           {"action": instance(), "evaluate": a_callable(), "jvp": a_callable(),
@@ -500,10 +510,11 @@ def test_every_public_callable_is_in_the_battery():
     exempt = {"LieAlgebra", "DexpinvOperator", "LieAlgebraSDE", "TableauPlan", "SchemeConvergence",
               "ConvergenceStudy", "WeakConvergence", "WeakStudy", "rotation", "se3_dual",
               "machine"}  # machine() takes no arguments
-    public = {name for name in sk.__all__ if callable(getattr(sk, name)) and not isinstance(getattr(sk, name), type)
+    public = {name for space in (sk, sk.models, skb) for name in space.__all__
+              if callable(getattr(space, name)) and not isinstance(getattr(space, name), type)
               or name in {"Action", "AffineMaps", "RowMaps", "ManifoldSDE", "Solver", "BrownianPaths",
                           "Increments", "Statistics", "AUVParameters", "Chapter", "Alignment",
-                          "AlignmentHistogram"}}
+                          "AlignmentHistogram", "Manifold"}}
     assert public - exempt <= covered, sorted(public - exempt - covered)
 
 

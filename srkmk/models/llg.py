@@ -38,6 +38,7 @@ import numpy as np
 
 from .. import _validation as check
 from ..actions import rotation
+from ..manifolds import unit_sphere
 from ..lie import so3
 from ..sde import ManifoldSDE
 
@@ -96,7 +97,7 @@ def llg_sde(field=(0.0, 0.0, 1.0), alpha: float = 0.1, sigma: float = 0.5) -> Ma
     L[0], c[0] = -a * so3.hat(h), h                      # h + α m × h = h − α ĥ m
     for k, e in enumerate(np.eye(3), start=1):
         L[k], c[k] = -a * s * so3.hat(e), s * e          # σ (e_k + α m × e_k)
-    return ManifoldSDE.affine(rotation(), L, c)
+    return ManifoldSDE.affine(rotation(), L, c, manifold=unit_sphere())
 
 
 def llg_equation(m, field, alpha: float, sigma: float) -> tuple[np.ndarray, np.ndarray]:

@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import _validation as check
 from ..actions import rotation
+from ..manifolds import unit_sphere
 from ..lie import so3
 from ..sde import ManifoldSDE
 
@@ -41,7 +42,7 @@ def sphere_sde(kappa: float = 1.0, sigma: float = 1.0, axis=(0.0, 0.0, 1.0)) -> 
     L = np.zeros((4, 3, 3))
     L[0] = -float(kappa) * so3.hat(a)  # κ x × a = −κ â x
     c = np.vstack([np.zeros(3), sigma * np.eye(3)])
-    return ManifoldSDE.affine(rotation(), L, c)
+    return ManifoldSDE.affine(rotation(), L, c, manifold=unit_sphere())
 
 
 def sphere_parameters(kappa, sigma, axis) -> tuple[float, float, np.ndarray]:

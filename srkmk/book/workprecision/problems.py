@@ -99,7 +99,7 @@ def sphere_problem(kappa: float = 1.0, sigma: float = 0.8, T: float = 1.0) -> Pr
 def numpy_path(sde: ManifoldSDE) -> ManifoldSDE:
     """The same SDE without its compiled maps, so that :func:`srkmk.simulate` runs its numpy step."""
     check.instance("sde", sde, ManifoldSDE, "srkmk.auv_sde()")
-    return ManifoldSDE(sde.action, sde.f0, sde.f, sde.f_jvp)
+    return ManifoldSDE(sde.action, sde.f0, sde.f, sde.f_jvp, manifold=sde.manifold)
 
 
 def work_precision_methods(problem: Problem, *, numpy_max_level: int | None = None,
