@@ -21,6 +21,11 @@ the same paths to rounding.
 Two models come with their ambient coefficients written out by hand, component-major:
 :func:`auv_fields` (the underwater vehicle, m = 1, with its analytic Itô drift) and
 :func:`sphere_fields` (Brownian motion with drift on S², m = 3).
+
+Two comparisons for the benchmark (:mod:`srkmk.bench`), on the AUV: :func:`sriw1_written_out`,
+SRIW1 written out by hand on the same fields (what :func:`sri_scalar_noise` must be at least as
+fast as), and :func:`paths_first_auv`, the older paths-first style (normals drawn in the loop,
+``hstack`` per field) that a fair baseline avoids.
 """
 from __future__ import annotations
 
@@ -30,7 +35,8 @@ import numpy as np
 
 from .. import _validation as check
 from ..brownian import Increments
-from ..models.auv import AUVParameters
+from ..levy import i10
+from ..models.auv import AUVParameters, auv_initial_value
 from ..models.sphere import sphere_parameters
 from ..tableaux import get_scheme
 
@@ -252,6 +258,98 @@ def sri_general_noise(scheme, drift: Callable, column: Callable, x0, h: float, d
                 out = out + b_vals[i][k] * weight
         x = out
     return x
+
+
+def sriw1_written_out(drift: Callable, diffusion: Callable, x0, h: float, dW, I10) -> np.ndarray:
+    """Rößler's SRI1W1 for scalar noise written out by hand, component-major: the straightforward
+    numpy version of ``sri_scalar_noise("SRIW1", ...)``, which reads the same scheme from its tableau.
+
+    With I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6 (Rößler 2010, SRI1W1; :mod:`srkmk.tableaux`):
+
+        a = a(X), b = b(X)
+        b2 = b(X + h a/4 + √h b/2),  b3 = b(X + h a − √h b),
+        b4 = b(X + h a/4 + √h (−5 b + 3 b2 + b3/2)),  a2 = a(X + 3h a/4 + 3 b I_(1,0)/(2h))
+        X' = X + h (a + 2 a2)/3 + (−ΔW − I_(1,1)/√h + 2 I_(1,0)/h − 2 I_(1,1,1)/h) b
+               + (4ΔW/3 + 4 I_(1,1)/(3√h) − 4 I_(1,0)/(3h) + 5 I_(1,1,1)/(3h)) b2
+               + (2ΔW/3 − I_(1,1)/(3√h) − 2 I_(1,0)/(3h) − 2 I_(1,1,1)/(3h)) b3 + (I_(1,1,1)/h) b4
+
+    Parameters and result as :func:`sri_scalar_noise` (``I10`` required).
+    """
+    h = check.positive_float("h", h)
+    dW = check.real_array("dW", dW)
+    dW = dW.reshape(dW.shape[0], dW.shape[-1])
+    I10 = check.real_array("I10", I10).reshape(dW.shape)
+    x, sh = _initial(x0, dW.shape[1]), float(np.sqrt(h))
+    for w, J in zip(dW, I10):
+        I11, I111 = (w * w - h) / 2, (w**3 - 3 * h * w) / 6
+        a, b = drift(x), diffusion(x)
+        b2 = diffusion(x + 0.25 * h * a + 0.5 * sh * b)
+        b3 = diffusion(x + h * a - sh * b)
+        b4 = diffusion(x + 0.25 * h * a + sh * (-5 * b + 3 * b2 + 0.5 * b3))
+        a2 = drift(x + 0.75 * h * a + 1.5 * b * (J / h))
+        x = (x + h * (a + 2 * a2) / 3
+             + (-w - I11 / sh + 2 * J / h - 2 * I111 / h) * b
+             + (4 * w / 3 + 4 * I11 / (3 * sh) - 4 * J / (3 * h) + 5 * I111 / (3 * h)) * b2
+             + (2 * w / 3 - I11 / (3 * sh) - 2 * J / (3 * h) - 2 * I111 / (3 * h)) * b3
+             + (I111 / h) * b4)
+    return x
+
+
+def _cross(a, b):
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+def paths_first_auv(scheme: str, n_paths: int, n_steps: int, T: float = 1.0, seed=0, increments=None,
+                    params: AUVParameters | None = None) -> np.ndarray:
+    """EM, SRI2 or SRIW1 for the AUV in R⁶ with its analytic Itô drift, paths first: the state is
+    (paths, 6), the normals are drawn in the loop and each field is put together with ``hstack``.
+
+    ``increments`` = (ΔW, I_(1,0)), each (n_steps, n_paths), replaces the normals drawn here
+    (for checking against srkmk). Returns the final states (n_paths, 6).
+    """
+    (a0, b0), (a1, b1) = [(s[:3], s[3:]) for s in (params or AUVParameters()).scalings]
+
+    def field(y, a, b):  # F(y) = (π × aπ + p × bp, p × aπ)
+        pi, p = y[:, :3], y[:, 3:]
+        return np.hstack([_cross(pi, a * pi) + _cross(p, b * p), _cross(p, a * pi)])
+
+    def drift(y):  # F_0 + ½ F_1' F_1
+        pi, p = y[:, :3], y[:, 3:]
+        F = field(y, a1, b1)
+        vpi, vp = F[:, :3], F[:, 3:]
+        dF = np.hstack([_cross(vpi, a1 * pi) + _cross(pi, a1 * vpi) + _cross(vp, b1 * p) + _cross(p, b1 * vp),
+                        _cross(vp, a1 * pi) + _cross(p, a1 * vpi)])
+        return field(y, a0, b0) + 0.5 * dF
+
+    rng = np.random.default_rng(seed)
+    h = T / n_steps
+    sh = np.sqrt(h)
+    y = np.tile(auv_initial_value(params), (n_paths, 1))
+    for n in range(n_steps):
+        if increments is None:
+            dW = sh * rng.standard_normal((n_paths, 1))
+            I10 = i10(h, dW, rng.standard_normal((n_paths, 1)))
+        else:
+            dW, I10 = increments[0][n][:, None], increments[1][n][:, None]
+        a, b = drift(y), field(y, a1, b1)
+        if scheme == "EM":
+            y = y + h * a + dW * b
+        elif scheme == "SRI2":  # Rößler (2010), SRI2, scalar noise
+            bp, bm = field(y + h * a + sh * b, a1, b1), field(y + h * a - sh * b, a1, b1)
+            y = y + 0.5 * h * (a + drift(y + h * a)) + dW * b + (dW * dW - h) / (4 * sh) * (bp - bm)
+        else:  # Rößler (2010), SRI1W1
+            I11, I111 = (dW * dW - h) / 2, (dW**3 - 3 * h * dW) / 6
+            b2 = field(y + 0.25 * h * a + 0.5 * sh * b, a1, b1)
+            b3 = field(y + h * a - sh * b, a1, b1)
+            b4 = field(y + 0.25 * h * a + sh * (-5 * b + 3 * b2 + 0.5 * b3), a1, b1)
+            a2 = drift(y + 0.75 * h * a + 1.5 * b * I10 / h)
+            y = (y + h * (a + 2 * a2) / 3
+                 + (-dW - I11 / sh + 2 * I10 / h - 2 * I111 / h) * b
+                 + (4 * dW / 3 + 4 * I11 / (3 * sh) - 4 * I10 / (3 * h) + 5 * I111 / (3 * h)) * b2
+                 + (2 * dW / 3 - I11 / (3 * sh) - 2 * I10 / (3 * h) - 2 * I111 / (3 * h)) * b3
+                 + (I111 / h) * b4)
+    return y
 
 
 # --- two models, their ambient coefficients written out ----------------------------------------
