@@ -25,6 +25,7 @@ book"`` runs the library's tests alone.
 from __future__ import annotations
 
 import json
+import os
 import re
 import time
 from pathlib import Path
@@ -113,3 +114,12 @@ def cpu_model() -> str:
     """The first "model name" of /proc/cpuinfo, read here apart from srkmk's own reading."""
     lines = Path("/proc/cpuinfo").read_text().splitlines()
     return next(line.split(":", 1)[1].strip() for line in lines if line.startswith("model name"))
+
+
+def check_cost_record(cost: dict, notebook_seconds: float) -> None:
+    """A chapter's ``cost.json`` (``srkmk.book.Chapter.finish``) is of this run on this machine:
+    its wall time lies within the notebook's execution as the runner timed it, and it names the
+    CPU model and the number of usable cores read here."""
+    assert 0 < cost["wall_seconds"] <= notebook_seconds, (cost, notebook_seconds)
+    assert cost["cpu"] == cpu_model() and cost["cores"] == len(os.sched_getaffinity(0)), cost
+    assert cost["numba_cache"] in ("cold", "warm", "disabled"), cost

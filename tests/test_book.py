@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import REPRODUCTION, ROOT
+from conftest import REPRODUCTION, ROOT, check_cost_record
 from test_api_reference import documented_pages
 
 REMOTE_PREFIXES = ("http:", "https:", "//")
@@ -484,8 +484,7 @@ def test_every_chapter_records_its_verdicts(book_build, run_notebook):
     for name, record in records.items():
         assert record["chapter"] == name and record["claims"], name
         cost = json.loads((run_notebook.root / "outputs" / name / "cost.json").read_text())
-        assert cost["wall_seconds"] > 0 and cost["cores"] >= 1 and cost["cpu"], name
-        assert cost["numba_cache"] in ("cold", "warm", "disabled"), name
+        check_cost_record(cost, run_notebook.seconds[name])
 
 
 def test_reproduction_rows_equal_the_chapters_records(book_build, run_notebook):

@@ -54,7 +54,7 @@ def test_figure_and_its_numbers_exist(out, name):
     assert read_json(out, f"{name}.json"), name
 
 
-def test_figure1_schema(fig1):
+def test_figure1_schema(fig1, out):
     for key in ("schemes", "n_paths", "seed", "T", "ref_level", "levels", "reference", "wall_time_s",
                 "reference_error_estimate"):
         assert key in fig1, key
@@ -62,7 +62,8 @@ def test_figure1_schema(fig1):
     assert fig1["reference"] == "gSRK1.5 (closed-form dexp^-1)"
     assert fig1["T"] == 1.0
     assert fig1["ref_level"] > max(fig1["levels"])
-    assert fig1["wall_time_s"] > 0
+    # the study's own wall time, within the chapter's (which also runs Figure 2)
+    assert 0 < fig1["wall_time_s"] < read_json(out, "cost.json")["wall_seconds"], fig1["wall_time_s"]
     n = len(fig1["levels"])
     for label in SCHEMES:
         res = fig1["schemes"][label]

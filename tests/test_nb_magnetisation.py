@@ -23,7 +23,7 @@ import math
 import pytest
 
 import srkmk as sk
-from conftest import read_json
+from conftest import check_cost_record, read_json
 
 NAME = "08_magnetisation"
 FIGURES = ("bias", "equilibrium", "law", "norm", "strong", "relaxation", "work_precision")
@@ -104,11 +104,14 @@ def test_relaxation_and_cost(out):
     gsrk1 = sorted((r for r in data["rows"] if r["scheme"] == "gSRK1"), key=lambda r: -r["step"])
     assert gsrk1[-1]["error"] < gsrk1[0]["error"] / 3
     for r in data["rows"]:
-        assert r["seconds"] > 0 and len(r["all_seconds"]) == data["rounds"]
+        assert len(r["all_seconds"]) == data["rounds"]
         assert r["seconds"] == min(r["all_seconds"])
+    # the timed runs follow one another inside the chapter
+    timed = sum(sum(r["all_seconds"]) for r in data["rows"])
+    assert 0 < timed < read_json(out, "cost.json")["wall_seconds"], timed
 
 
-def test_claims_are_recorded(out):
+def test_claims_are_recorded(out, run_notebook):
     claims = read_json(out, "claims.json")
     assert claims["chapter"] == NAME
     rows = claims["claims"]
@@ -120,4 +123,4 @@ def test_claims_are_recorded(out):
         r = orders[label]
         assert r["verdict"] in ("reproduces", "inconclusive", "does not reproduce")
         assert r["lo"] <= r["measured"] <= r["hi"]
-    assert read_json(out, "cost.json")["wall_seconds"] > 0
+    check_cost_record(read_json(out, "cost.json"), run_notebook.seconds[NAME])

@@ -81,6 +81,10 @@ def test_every_figure_has_its_numbers(out, conv):
 
 def test_studies_record_areas_and_truncation(conv):
     assert conv["default_q_several_noises"] == sk.DEFAULT_Q_SEVERAL_NOISES
+    # the studies and the controls ran one after another, inside the chapter
+    walls = conv["wall_time_s"]
+    studies = sum(walls["studies"].values()) + sum(walls["controls"].values())
+    assert 0 < studies < walls["chapter"], walls
     for pid, m in PROBLEMS.items():
         study = conv["orders"][pid]
         h_ref = study["T"] * 2.0 ** -study["ref_level"]
@@ -88,7 +92,7 @@ def test_studies_record_areas_and_truncation(conv):
         assert study["levy_area"] == "mr"
         assert study["n_terms"] == sk.mr_terms(m, h_ref), pid
         assert study["ref_level"] > max(study["levels"])
-        assert study["wall_time_s"] > 0
+        assert study["wall_time_s"] == conv["wall_time_s"]["studies"][pid]
         # the default q for SRI2 with m > 1 is 1; q = 0 and q = 2 as requested
         assert scheme(study, "gSRK1 (default)")["q"] == 1
         assert scheme(study, "gSRK1 q=0")["q"] == 0 and scheme(study, "gSRK1 q=2")["q"] == 2
@@ -169,15 +173,21 @@ def test_invariants(out):
         assert min(data[pid]["SRK1 (ambient)"].values()) >= 1e-6, (pid, data[pid]["SRK1 (ambient)"])
 
 
-def test_cost(out):
+def test_cost(out, conv):
     data = read_json(out, "area_cost.json")
+    keys = ("sample_areas=False", "sample_areas=True", "solve_commutative", "solve_mr")
     for row in data["rows"]:
         assert row["n_m2"] == sk.mr_terms(2, row["h"]) and row["n_m3"] == sk.mr_terms(3, row["h"])
-        assert all(row[key] > 0 for key in ("sample_areas=False", "sample_areas=True",
-                                           "solve_commutative", "solve_mr"))
+    # seconds per path-step, each the best of five timed calls of n_paths × steps path-steps: the
+    # five calls of every entry took at least five times it, one after another in the chapter
+    timed = 5 * data["n_paths"] * data["steps"] * sum(row[key] for row in data["rows"] for key in keys)
+    assert 0 < timed < conv["wall_time_s"]["chapter"], timed
+    assert data["area_share_of_solve"] == pytest.approx(
+        [(row["solve_mr"] - row["solve_commutative"]) / row["solve_mr"] for row in data["rows"]], rel=1e-12)
     finest = min(data["rows"], key=lambda row: row["h"])
     assert finest["sample_areas=True"] > 1.5 * finest["sample_areas=False"], finest
-    assert data["chen_over_sampling"] > 0
+    assert data["chen_over_sampling"] == pytest.approx(
+        data["chen_time_per_path_step"] / data["rows"][-1]["sample_areas=True"], rel=1e-12)
 
 
 def test_blowup_schema(out):

@@ -30,12 +30,14 @@ Measured at these parameters, default seed 2025 and seeds 1–5 (six runs):
   of the fitted slope). gSRK1.5's errors were at most 0.36 of gSRK1's at every level, in both
   studies and every run (we require < 1). gSRK1's errors against Richardson were 0.80–1.27 times
   those against the fine reference on the shared levels (we require 2/3 … 3/2).
-* Cost and scaling are checked for their arithmetic only; wall times are reported, not
-  asserted: other processes load this 2-core machine (load averages 3–7 while measuring).
+* Cost and scaling are checked for their arithmetic, and their times only against the
+  chapter's own wall time, which holds them; no speed is asserted: other processes load this
+  2-core machine (load averages 3–7 while measuring).
 """
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -46,7 +48,7 @@ import srkmk.book as skb
 from srkmk.studies import verdict
 from srkmk.weak import RESOLUTION, quadrature_mean
 
-from conftest import PARAMS, read_json
+from conftest import PARAMS, check_cost_record, read_json
 
 NAME = "07_weak_convergence"
 SCHEMES = ("gEM", "gSRK1", "gSRK1.5")
@@ -237,8 +239,16 @@ def test_cost_arithmetic(res):
     params = _params()
     assert {p["eps"] for p in cost["plan"]} == set(res["parameters"]["targets"])
     for label, c in cost["per_scheme"].items():
-        assert 1e-9 < c["seconds_per_path_step"] < 1e-4, (label, c)
         assert 0.1 < c["sigma_phi"] < 10, (label, c)
+        # the 95% half-width of E φ over the cost run's paths, 1.96 σ_φ / √N
+        assert c["half_width_phi"] == pytest.approx(1.96 * c["sigma_phi"] / math.sqrt(params["cost_paths"]),
+                                                    rel=1e-12), (label, c)
+    # CPU seconds per path-step of one run each over cost_paths × 2^cost_level path-steps: the runs
+    # follow one another in the chapter, and a process's CPU time grows at most as fast as the
+    # wall clock times its usable cores
+    solves = sum(c["seconds_per_path_step"] for c in cost["per_scheme"].values())
+    solves *= params["cost_paths"] * 2 ** params["cost_level"]
+    assert 0 < solves < res["chapter_wall_time_s"] * len(os.sched_getaffinity(0)), solves
     for p in cost["plan"]:
         r = ref[p["scheme"]]
         ok = np.array(r["resolved"])
@@ -261,7 +271,9 @@ def test_scaling_is_bit_identical_and_the_projection_adds_up(res):
     assert sc["bit_identical"] is True
     assert set(sc["runs"]) == {"in-process", "dask, 1 worker", "dask, 2 workers"}
     for name, run in sc["runs"].items():
-        assert run["wall_s"] > 0 and len(run["load"]) == 2 and min(run["load"]) >= 0, name
+        assert len(run["load"]) == 2, name
+    # the in-process study and the dask runs followed one another, inside the chapter
+    assert 0 < sum(run["wall_s"] for run in sc["runs"].values()) < res["chapter_wall_time_s"], sc["runs"]
     for name, run in sc["runs"].items():
         assert run["cpu_s"] > 0, name
     n = res["so3_m1_monte_carlo"]["n_paths"]
@@ -273,7 +285,7 @@ def test_scaling_is_bit_identical_and_the_projection_adds_up(res):
     assert proj["core_seconds_per_path_step"] == pytest.approx(one / n / steps, rel=1e-12)
 
 
-def test_every_verdict_is_recorded_for_the_reproduction_page(out, res):
+def test_every_verdict_is_recorded_for_the_reproduction_page(out, res, run_notebook):
     """Every fitted weak order of every study is a row of claims.json (rule "claim"), with its
     interval and verdict; "not resolved" makes no row. The one-step claim of (c) is recorded too."""
     claims = read_json(out, "claims.json")["claims"]
@@ -287,11 +299,14 @@ def test_every_verdict_is_recorded_for_the_reproduction_page(out, res):
     assert all(c["rule"] == "claim" for c in claims)
     assert any("one-step" in c["claim"] for c in claims)
     cost = read_json(out, "cost.json")
-    assert cost["chapter"] == NAME and cost["cores"] >= 1
+    assert cost["chapter"] == NAME
+    check_cost_record(cost, run_notebook.seconds[NAME])
 
 
 def test_scaling_run_records_load_and_cores(res):
     """Issue 14: the scaling run says how loaded the machine was and how many cores it has."""
     summary = res["scaling"]["summary"]
-    assert summary["cores"] >= 1 and summary["load_max"] is not None
+    assert summary["cores"] == len(os.sched_getaffinity(0)), summary
+    loads = [x for run in res["scaling"]["runs"].values() for x in run["load"]]
+    assert None not in loads and summary["load_max"] == max(loads), (summary, loads)
     assert all(len(run["load"]) == 2 for run in res["scaling"]["runs"].values())

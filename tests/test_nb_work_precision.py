@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import PARAMS, read_json
+from conftest import PARAMS, check_cost_record, read_json
 
 NAME = "09_work_precision"
 STRONG = ("auv_work_precision", "sphere_work_precision")
@@ -81,12 +81,15 @@ def test_every_scheme_has_errors_and_times(out, name):
             if res["errors"][i] is None or res["timing_blew_up"][i]:
                 assert res["seconds"][i] is None and res["seconds_rounds"][i] == [], (label, i)
                 continue
-            assert res["errors"][i] > 0 and res["seconds"][i] > 0, (label, i)
+            assert res["errors"][i] > 0, (label, i)
             assert len(res["seconds_rounds"][i]) == rounds, (label, i)
             assert res["seconds"][i] == pytest.approx(float(np.median(res["seconds_rounds"][i])), rel=1e-12)
             assert len(res["path_errors"][i]) == study["n_paths"], (label, i)
             assert res["errors"][i] == pytest.approx(float(np.mean(res["path_errors"][i])), rel=1e-12)
-        assert res["first_call_s"] > 0, label
+    # the timed runs (each method's first call, then every round at every level) follow one
+    # another inside the study
+    timed = sum(res["first_call_s"] + sum(map(sum, res["seconds_rounds"])) for res in study["methods"].values())
+    assert 0 < timed <= study["wall_time_s"], (timed, study["wall_time_s"])
 
 
 @pytest.mark.parametrize("name", STRONG)
@@ -154,9 +157,14 @@ def test_weak_table_and_projection(out):
         assert len(res["levels"]) == len(study["levels"]), label
         for b, sigma, need, run_s, sec in zip(res["errors"], res["sigma"], res["paths_needed"],
                                                res["run_seconds"], res["seconds"]):
-            assert b > 0 and sigma > 0 and run_s > 0, label
+            assert b > 0 and sigma > 0, label
             assert need == math.ceil((1.96 * sigma / b) ** 2), label   # the accuracy 2b: bias + half-width b
             assert sec == pytest.approx(run_s * need / n, rel=1e-12), label
+    # the timed runs lie inside the study: each method's first call, then per level its rounds,
+    # at least half of which took the median run_seconds or longer
+    half = math.ceil(study["rounds"] / 2)
+    timed = sum(res["first_call_s"] + half * sum(res["run_seconds"]) for res in study["methods"].values())
+    assert 0 < timed <= study["wall_time_s"], (timed, study["wall_time_s"])
     for row in study["cheapest"]:
         # the weak budget, written again: bias <= ε/2, priced at N = ⌈(2 · 1.96 σ / ε)²⌉ paths
         eps, best = row["eps"], None
@@ -174,7 +182,7 @@ def test_weak_table_and_projection(out):
     assert all(0.4 < b / a < 0.6 for a, b in zip(gem[2:], gem[3:]))
 
 
-def test_claims_are_recorded(out):
+def test_claims_are_recorded(out, run_notebook):
     claims = read_json(out, "claims.json")
     assert claims["chapter"] == NAME
     rows = claims["claims"]
@@ -185,5 +193,4 @@ def test_claims_are_recorded(out):
     assert len(orders) == 8
     for r in orders:
         assert r["lo"] <= r["measured"] <= r["hi"], r
-    cost = read_json(out, "cost.json")
-    assert cost["wall_seconds"] > 0 and cost["cores"] >= 1
+    check_cost_record(read_json(out, "cost.json"), run_notebook.seconds[NAME])
