@@ -22,7 +22,7 @@ from ...studies import check_levels, check_reference_level
 from ...weak import quadrature_mean
 from ..records import load_average, machine
 from ..weak_checks import WEAK_BUDGET, paths_for_accuracy
-from .problems import Method, Problem, numpy_path, so3_weak_problem
+from .problems import SO3_F0, SO3_F1, Method, Problem, numpy_path, so3_weak_problem
 from .results import RULE, MethodResult, WeakMethodResult, WorkPrecision, cheapest_schemes, cheapest_weak
 
 #: A target ε is resolved when the reference's estimated error is at most this fraction of ε.
