@@ -113,5 +113,3 @@ sphinx:
     napoleon_preprocess_types: false
     # Attributes are listed like Parameters: no second description of a dataclass field
     napoleon_custom_sections: [[Attributes, params_style]]
-    # :mod: links to the modules behind the flat namespace (documented by their objects)
-    nitpick_ignore_regex: [[py:mod, "srkmk\\..*"]]

@@ -21,7 +21,7 @@ a Gaussian with the same conditional covariance:
 with Ψ_k, G_kl (k < l) iid N(0, 1): the Ψ part is the exact law of the √2 ξ ζ tail, and the
 G part matches the variance of the ζ η tail. The root-mean-square error of each A_kl is then
 at most C/n with C = √m h/(√12 π) (their error estimate, also LevyArea.jl's ``errcoeff``), so
-strong order 1 (error ≲ h^{3/2}) needs n = ⌈√m/(√12 π √h)⌉ terms (:func:`mr_terms`).
+strong order 1 (error ≲ :math:`h^{3/2}`) needs n = ⌈√m/(√12 π √h)⌉ terms (:func:`mr_terms`).
 One step costs 2mn + m + m(m−1)/2 normals (:func:`mr_normals`).
 
 Shapes: ξ is ``(..., m)``; the normals of a step are ``(..., mr_normals(m, n))`` laid out

@@ -1,6 +1,6 @@
 """Study records: what a convergence study measured, how its orders are judged and shown.
 
-A study runs several schemes at step sizes Δ = T 2^-ℓ and fits each scheme's order, the
+A study runs several schemes at step sizes :math:`Δ = T 2^{-ℓ}` and fits each scheme's order, the
 least-squares slope of log error against log Δ, with a 95% interval. The strong studies of
 :mod:`srkmk.convergence` and the weak studies of :mod:`srkmk.weak` keep the same record
 (:class:`StudyRecord` with one :class:`SchemeRecord` per scheme), print it with the same

@@ -3,14 +3,14 @@
 An SRI scheme with s stages for the Itô SDE dX = a(X) dt + Σ_k b^k(X) dW_k comes in two
 forms (Rößler 2010, SIAM J. Numer. Anal. 48(3), 922–952):
 
-* **scalar noise** (m = 1), with I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6:
+* **scalar noise** (m = 1), with I_(1,1) = (ΔW² − h)/2 and I_(1,1,1) = (ΔW³ − 3hΔW)/6::
 
       H0_i = X + Σ_j A0_ij a(H0_j) h + Σ_j B0_ij b(H1_j) I_(1,0)/h
       H1_i = X + Σ_j A1_ij a(H0_j) h + Σ_j B1_ij b(H1_j) √h
       X'   = X + Σ_i α_i a(H0_i) h
                + Σ_i (β1_i ΔW + β2_i I_(1,1)/√h + β3_i I_(1,0)/h + β4_i I_(1,1,1)/h) b(H1_i)
 
-* **general noise** (any m), with the double integrals I_(l,k) (Lévy areas included):
+* **general noise** (any m), with the double integrals I_(l,k) (Lévy areas included)::
 
       H0_i     = X + Σ_j A0_ij a(H0_j) h
       H^(k)_i  = X + Σ_j A1_ij a(H0_j) h + Σ_j Σ_l B1_ij b^l(H^(l)_j) I_(l,k)/√h

@@ -151,8 +151,16 @@ def _resolve_by_object(app, env, node, contnode):
         _, fullname = public[id(obj)]
         return env.get_domain("py").resolve_xref(env, node["refdoc"], app.builder, "obj", fullname,
                                                  node, contnode)
+    # a name that one module of the package binds to one object (a summary on book/api.md is
+    # read without the context of its module)
+    found = {id(obj): obj for mod in list(sys.modules.values())
+             if getattr(mod, "__name__", "").split(".")[0] == PACKAGE
+             for obj in [_lookup(f"{mod.__name__}.{target}")] if obj is not _MISSING}
+    if len(found) == 1 and id(obj := next(iter(found.values()))) in public:
+        return env.get_domain("py").resolve_xref(env, node["refdoc"], app.builder, "obj",
+                                                 public[id(obj)][1], node, contnode)
     # an object that exists but is not in the reference (a helper, a base class): plain code
-    if any(_lookup(path) is not _MISSING for path in candidates):
+    if found or any(_lookup(path) is not _MISSING for path in candidates):
         return contnode
     return None
 

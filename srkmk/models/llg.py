@@ -26,7 +26,7 @@ gradient α ∇_S(h·m). The Fokker–Planck equation is therefore solved by the
     p(m) ∝ exp(ξ m·ĥ),    ξ = 2 α |h| / (σ² (1 + α²)),
 
 (:func:`llg_xi`; :func:`llg_sigma` inverts it), with ⟨m·ĥ⟩ = L(ξ) = coth ξ − 1/ξ (:func:`langevin`)
-and m·ĥ distributed with density ξ e^{ξx} / (2 sinh ξ) on [−1, 1] (:func:`boltzmann_density`).
+and m·ĥ distributed with density :math:`ξ e^{ξx}` / (2 sinh ξ) on [−1, 1] (:func:`boltzmann_density`).
 
 Shapes follow srkmk: states are ``(paths, 3)``, algebra elements ``(paths, 3)``.
 """

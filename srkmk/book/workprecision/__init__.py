@@ -3,16 +3,16 @@
 **Strong** (:func:`strong_work_precision`). For one problem and a list of :class:`Method`\\ s:
 
 1. *Errors*, on shared Brownian paths. One :class:`srkmk.BrownianPaths` on the grid
-   T 2^-(L+1) serves every method and every step Δ = T 2^-ℓ: srkmk's runs aggregate it exactly
+   :math:`T 2^{-(L+1)}` serves every method and every step :math:`Δ = T 2^{-ℓ}`: srkmk's runs aggregate it exactly
    (Chen's relation), and the numpy baseline takes its increments from the same object. The
    error is E‖y_ref(T) − y_Δ(T)‖ (mean over paths, with its standard error), against a reference
-   solver at T 2^-L. The reference's own error is estimated against the same solver one level
+   solver at :math:`T 2^{-L}`. The reference's own error is estimated against the same solver one level
    finer, E‖y_L(T) − y_{L+1}(T)‖. A target ε counts as *resolved* only when that estimate is at
    most :data:`REFERENCE_MARGIN` × ε.
 2. *Times*, in one process, one worker. Each method is first called once on 4 paths;
    that first call (numba compile or cache load) is reported separately and excluded. Then every
    (method, step) runs ``rounds`` times in interleaved rounds (round r runs the methods in an order
-   rotated by r), on fresh paths on its own grid T 2^-ℓ, so that the time includes drawing the
+   rotated by r), on fresh paths on its own grid :math:`T 2^{-ℓ}`, so that the time includes drawing the
    increments as a user's run would. The time reported is the median over rounds, in seconds of
    wall time.
 3. *The cheapest scheme per ε*: among all measured (method, step) whose mean error is at most ε,
