@@ -94,6 +94,8 @@ sphinx:
     intersphinx_mapping: {}
     # the book has no index entries: no (empty) genindex page, and no link to one
     html_use_index: false
+    # nor a Python module index: the API reference (book/api.md) lists the modules itself
+    html_domain_indices: false
     # etoc.toctree: the autosummary tables of book/api.md are toctrees of the generated pages,
     # which sphinx-external-toc warns about (it expects every toctree in _toc.yml)
     suppress_warnings: [etoc.toctree]
