@@ -1,8 +1,8 @@
 """Sphinx glue for the book's API reference (book/api.md), loaded from ``_config.yml``.
 
 The reference documents each object under its public name (``srkmk.solve``, not
-``srkmk.integrate.solve``), while the docstrings were written inside their own modules. Three
-small hooks make the two agree:
+``srkmk.integrate.solve``), while the docstrings were written inside their own modules, as
+plain text for ``help()``. These hooks make the two agree:
 
 * a module constant's ``#:`` comment is read from the module that assigns it (autodoc reads
   only the module it documents, here the namespace ``srkmk`` that merely imports it);
@@ -18,14 +18,16 @@ small hooks make the two agree:
   data template);
 * the stubs autosummary writes to ``book/generated/`` are built although ``_toc.yml`` does not
   list them (``only_build_toc_files`` would otherwise exclude them from every build after the
-  first).
+  first), and written afresh at every build.
 """
 from __future__ import annotations
 
 import importlib
 import inspect
 import re
+import shutil
 import sys
+from pathlib import Path
 
 from sphinx.ext import autosummary
 from sphinx.ext.autodoc import AttributeDocumenter
@@ -45,13 +47,19 @@ def _keep_generated_stubs(app, config):
     config.exclude_patterns = [p for p in config.exclude_patterns if not p.startswith(GENERATED)]
 
 
+def _fresh_stubs(app):
+    """Delete the stubs of the last build before autosummary writes this build's: a stub left
+    from a name since removed would otherwise be built, and fail."""
+    shutil.rmtree(Path(app.srcdir) / GENERATED, ignore_errors=True)
+
+
 def _defining_modules(obj, name):
     """The package's modules that bind ``name`` to ``obj``."""
     return [mod for modname, mod in sorted(sys.modules.items())
             if modname.split(".")[0] == PACKAGE and mod is not None and getattr(mod, name, None) is obj]
 
 
-def _constant_comment(what, name, obj):
+def _constant_comment(name, obj):
     """A module constant's ``#:`` comment, read where it is assigned, or None."""
     attr = name.rsplit(".", 1)[-1]
     for mod in _defining_modules(obj, attr):
@@ -80,7 +88,7 @@ def _escape_plain(line):
 def _prepare_docstring(app, what, name, obj, options, lines):
     """Before napoleon: a constant's comment as its docstring, then plain text made reST-safe."""
     if what == "data":
-        lines[:] = _constant_comment(what, name, obj) or lines
+        lines[:] = _constant_comment(name, obj) or lines
     lines[:] = [_escape_plain(line) for line in lines]
     if what in _PROSE:
         app.env.temp_data.setdefault("srkmk_prose", {})[name] = list(lines)
@@ -128,7 +136,9 @@ def _public_names(env):
 
 
 def _resolve_by_object(app, env, node, contnode):
-    """Link a Python reference that names a documented object by another path."""
+    """Link a Python reference that names a documented object by another path: in the scope of
+    the page's object and of the modules it and its bases were written in, else by the one object
+    the name means in the package; an object outside the reference is plain code."""
     if node.get("refdomain") != "py":
         return None
     target = node["reftarget"].lstrip("~.")
@@ -180,6 +190,7 @@ def setup(app):
     app.setup_extension("sphinx.ext.autodoc")
     app.add_autodocumenter(_AttributeDocumenter, override=True)
     app.connect("config-inited", _keep_generated_stubs, priority=950)
+    app.connect("builder-inited", _fresh_stubs, priority=400)   # autosummary writes them at 500
     app.connect("autodoc-process-docstring", _prepare_docstring, priority=400)   # napoleon: 500
     app.connect("autodoc-process-docstring", _keep_prose, priority=600)
     app.connect("missing-reference", _resolve_by_object)
