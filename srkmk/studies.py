@@ -266,13 +266,14 @@ class StudyRecord:
         """Errors against Δ on log–log axes (Δ in base 2) with their error bars; levels not
         fitted are hollow; dotted reference slopes at each scheme's tableau order.
 
-        ``legend="outside"`` puts the legend right of the axes, off the data. Returns the
-        matplotlib Axes.
+        ``legend="outside"`` puts the legend right of the axes, off the data, and
+        ``legend="below"`` under the axis label (for panels side by side).
+        Returns the matplotlib Axes.
         """
         import matplotlib.pyplot as plt  # deferred: matplotlib is heavy and optional
 
-        if legend not in ("inside", "outside"):
-            raise ValueError(f"`legend` must be 'inside' or 'outside' (right of the axes), got {legend!r}.")
+        if legend not in LEGEND_PLACES:
+            raise ValueError(f"`legend` must be one of {LEGEND_PLACES}, got {legend!r}.")
         ax = plt.subplots()[1] if ax is None else ax   # size: the style's (srkmk.book.STYLE)
         for res in self.schemes.values():
             dt, err = np.array(res.dt), np.array(res.errors)
@@ -288,16 +289,30 @@ class StudyRecord:
         return log_axes(ax, self.error_label, title, legend)
 
 
+#: Where :meth:`StudyRecord.plot` puts its legend.
+LEGEND_PLACES = ("inside", "outside", "below")
+
+
 def log_axes(ax, ylabel: str, legend_title: str, legend: str = "inside"):
     """Finish a convergence plot: log–log axes against the step size Δ (base 2), grid, legend
-    inside the axes or right of them (``legend="outside"``), at the style's legend size
-    (``srkmk.book.STYLE``'s constrained layout keeps an outside legend within the figure's width)."""
+    inside the axes, right of them (``legend="outside"``) or below the axis label
+    (``legend="below"``), at the style's legend size (``srkmk.book.STYLE``'s constrained layout
+    keeps a legend outside the axes within the figure's width)."""
+    from matplotlib.transforms import offset_copy  # deferred, as in StudyRecord.plot
+
+    if legend not in LEGEND_PLACES:
+        raise ValueError(f"`legend` must be one of {LEGEND_PLACES}, got {legend!r}.")
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel(r"step size $\Delta$")
     ax.set_ylabel(ylabel)
     ax.grid(True, which="major", alpha=0.3)
-    where = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0)} if legend == "outside" else {}
+    where = {"inside": {},
+             "outside": {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0)},
+             # anchored 34 pt under the axes: below the tick labels and the axis label
+             "below": {"loc": "upper center", "bbox_to_anchor": (0.5, 0.0),
+                       "bbox_transform": offset_copy(ax.transAxes, ax.figure, y=-34, units="points")},
+             }[legend]
     ax.legend(title=legend_title, **where)
     return ax
 

@@ -8,8 +8,13 @@ legend reads at page width without zooming. These checks are static (no notebook
   (``figsize=(w, h)`` with a literal ``w``), or for a font size (``fontsize``,
   ``title_fontsize``, ``labelsize``, as a number or a name such as ``"small"``) below the
   style's legend size.
+
+One check runs the chapters (at the test suite's reduced parameters, marked ``notebook``):
+every figure a chapter shows, legends and labels included, is at most the column's width, so
+the page never scales it, and its text, down.
 """
 import ast
+import base64
 import json
 import re
 import warnings
@@ -20,6 +25,8 @@ import pytest
 from matplotlib import font_manager
 
 import srkmk.book as skb
+
+from conftest import PARAMS, REPRODUCTION
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
@@ -113,3 +120,58 @@ def test_no_chapter_figure_is_wider_or_its_text_smaller_than_the_style(path):
 def test_no_library_plot_is_wider_or_its_text_smaller_than_the_style():
     found = [f"{p.relative_to(ROOT)}, {o}" for p in LIBRARY for o in offences(p.read_text())]
     assert not found, "\n".join(found)
+
+
+def png_width(data: bytes) -> int:
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return int.from_bytes(data[16:20], "big")
+
+
+def shown_widths(notebook: Path) -> list[int]:
+    """The pixel width of every PNG an executed notebook shows."""
+    cells = json.loads(notebook.read_text())["cells"]
+    return [png_width(base64.b64decode(out["data"]["image/png"]))
+            for c in cells if c["cell_type"] == "code" for out in c.get("outputs", [])
+            if "image/png" in out.get("data", {})]
+
+
+#: What ``bbox_inches="tight"`` may add to a figure that fits: its padding, 0.1 in a side.
+SLACK_IN = 0.25
+
+
+CHAPTERS = sorted(p.stem for p in PARAMS.glob("*.json") if p.stem != REPRODUCTION)
+
+
+@pytest.mark.parametrize("name", CHAPTERS)
+def test_every_figure_shown_fits_the_column(run_notebook, name):
+    executed = run_notebook(name).parents[1] / "notebooks" / f"{name}.ipynb"
+    widths = shown_widths(executed)
+    limit = (WIDTH + SLACK_IN) * STYLE["figure.dpi"]
+    assert widths, f"{name} shows no figure"
+    assert max(widths) <= limit, f"{name}: figures {widths} px wide, the column is {limit:.0f} px"
+
+
+@pytest.mark.parametrize("legend", ["outside", "below"])
+def test_a_legend_off_the_axes_stays_within_the_column(legend, tmp_path):
+    """The style's constrained layout fits a legend right of the axes inside the figure's
+    width; one below the axes adds height only. Without the style, the right legend widens
+    the saved image beyond the column (the page then scales it, and its text, down)."""
+    import matplotlib.pyplot as plt
+
+    from srkmk.studies import log_axes
+
+    def saved_width(style) -> int:
+        with plt.style.context(style):
+            fig, ax = plt.subplots()
+            for k in range(6):
+                ax.plot([2**-6, 2**-2], [1e-3 * (k + 1), 1e-1], label=f"scheme {k} (q = 2): 1.00")
+            log_axes(ax, "strong error", "fitted order\ndotted: slope of the tableau's order", legend)
+            path = tmp_path / f"{legend}.png"
+            fig.savefig(path, dpi=STYLE["figure.dpi"], bbox_inches="tight")
+            plt.close(fig)
+        return png_width(path.read_bytes())
+
+    limit = (WIDTH + SLACK_IN) * STYLE["figure.dpi"]
+    assert saved_width(skb.STYLE) <= limit
+    if legend == "outside":
+        assert saved_width({"figure.figsize": STYLE["figure.figsize"]}) > limit
