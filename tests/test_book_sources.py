@@ -86,3 +86,19 @@ def test_the_calculus_is_stated_where_a_user_looks():
     theory = "".join(text for name, text in markdown_sources() if name == "01_theory")
     for where, text in (("README usage", usage), ("ManifoldSDE", sk.ManifoldSDE.__doc__), ("chapter 1", theory)):
         assert "Stratonovich" in text and "correction" in text, where
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
+def test_code_cells_compile_without_warnings(notebook):
+    """No code cell has an invalid escape sequence or other compile-time warning, which Jupyter
+    would print into the page."""
+    import warnings
+
+    for i, cell in enumerate(json.loads(notebook.read_text())["cells"]):
+        if cell["cell_type"] != "code":
+            continue
+        source = "\n".join(line for line in "".join(cell["source"]).splitlines() if not line.lstrip().startswith("%"))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            compile(source, f"{notebook.stem} cell {i}", "exec")
+        assert [str(w.message) for w in caught] == [], (notebook.stem, i)
