@@ -2,7 +2,8 @@
 
 Every rate is a median with its min–max range over rounds in which the contenders run in
 alternation, in one process (:mod:`srkmk.bench.timing`); a ratio is the median of the
-per-round ratios. The default run takes about five minutes and writes the cost JSON
+per-round ratios. The default run (meant to take at most about six minutes on a quiet machine with
+a warm numba cache) writes the cost JSON
 (``benchmarks/costs.json``, :mod:`srkmk.bench.costs`) that the README's cost table is
 generated from.
 

@@ -87,7 +87,8 @@ def throughput(n_paths: int, level: int, rounds: int) -> dict[str, Spread]:
         print(f"  {label:8s} srkmk {out[label].text()}   {base:12s} {out[base].text()}   "
               f"ratio {out[f'{label} / {base}'].text()}")
     for name in ("numpy SRIW1, written out", "numpy SRIW1, paths first"):
-        print(f"  {name:31s} {out[name].text()}   baseline / this {ratio(seconds[name], seconds['numpy SRIW1']).text()}")
+        print(f"  {name:31s} {out[name].text()}   numpy SRIW1 runs {ratio(seconds[name], seconds['numpy SRIW1']).text()}"
+              " times as fast")
     return out
 
 
@@ -288,14 +289,15 @@ def _matrix_models() -> dict:
 
 def matrix_actions(n_paths: int, level: int, rounds: int) -> None:
     """Chapter 4's isospectral flow on Sym(4) and linear maps on SO(4), compiled (affine maps)
-    against the same model as numpy callables, which runs the numpy step (at most 2^6 steps)."""
+    against the same model as numpy callables, which runs the numpy step: that one once, on the
+    same paths and at most 2^3 steps (a numpy step costs the same at every step)."""
+    small, steps = n_paths, min(level, 3)
     for name, (compiled, numpy_maps, y0) in _matrix_models().items():
         for label, solver in SRKMK.items():
-            fast, slow = _solve(compiled, y0, solver, n_paths, level), _solve(numpy_maps, y0, solver, n_paths, min(level, 6))
-            seconds = alternated({"fast": fast, "slow": slow}, rounds)
-            a, b = rates(seconds["fast"], n_paths * 2**level), rates(seconds["slow"], n_paths * 2**min(level, 6))
-            print(f"  {name}, {label}: compiled {a.text(3)}, numpy callables {b.text(4)}: "
-                  f"{a.median / b.median:.0f}x (medians)")
+            fast = rates(alternated({"": _solve(compiled, y0, solver, n_paths, level)}, rounds)[""], n_paths * 2**level)
+            slow = rates(alternated({"": _solve(numpy_maps, y0, solver, small, steps)}, 1)[""], small * 2**steps)
+            print(f"  {name}, {label}: compiled {fast.text(3)}, numpy callables ({small} paths × 2^{steps} steps) "
+                  f"{slow.median:.4f}: {fast.median / slow.median:.0f}x")
 
 
 def first_solve(rounds: int) -> dict[str, Spread]:
