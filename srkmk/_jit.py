@@ -82,8 +82,9 @@ else:
 def jit(fn=None, *, cache: bool = True, refcount: bool = True):
     """Compile a kernel: ``nogil`` (threads run kernels in parallel) and cached on disk.
 
-    ``cache=False`` is for kernels bound to a user's compiled functions (:func:`srkmk._lanes.row_kernel`;
-    numba cannot reuse their cache entries across processes). ``refcount=False`` compiles
+    ``cache=False`` is for kernels bound to user functions that have no fingerprint
+    (:func:`srkmk._lanes.row_kernel`): numba finds a cached kernel by its name, not by the
+    functions it calls, so only a name that holds their fingerprint may be cached. ``refcount=False`` compiles
     without numba's reference counting of arrays: the kernel may then not allocate, but its
     hot loop is free of the atomic increments that every array passed to a helper costs
     (about half the time of a fused step, and contention between threads).

@@ -855,7 +855,7 @@ def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affi
     ``operations`` are the action's and algebra's six (act, gen, gen_jvp, dexpinv, dexpinv_d, dexp),
     as a :class:`LaneAction` holds them per variant; ``maps`` is (maps, maps_jvp). numba resolves
     the bound names at compile time, as it does module globals, and caches the kernel on disk under
-    ``name`` (``cache=False`` for user row maps, compiled once per process). One source for every
+    ``name`` (``cache=False``: compiled once per process, for user row maps without a fingerprint). One source for every
     kernel, not inlined into entry points written out per variant: numba's inlining copies every
     block of it with the whole scope, which slows every kernel's compile (numba issue 8989)."""
     if cache:  # numba's cache finds a kernel by its name: another kernel of the same name would be loaded
@@ -872,11 +872,22 @@ def lane_kernel(name: str, variant: str, operations: tuple, maps: tuple = (_affi
     return jit(kernel, cache=cache, refcount=False)
 
 
-@lru_cache(maxsize=None)
-def row_kernel(variant: str, operations: tuple, maps: tuple):
-    """The lane kernel for user row maps (:func:`row_maps`) on a built-in action, compiled once per
-    process and combination."""
-    return lane_kernel(f"advance_rows_{variant}", variant, operations, maps, cache=False)
+_ROW_KERNELS: dict = {}  # the lane kernels of user row maps, by cache name or by (variant, operations, maps)
+
+
+def row_kernel(variant: str, operations: tuple, maps: tuple, name: str | None = None):
+    """The lane kernel for user row maps (:func:`row_maps`) on a built-in action.
+
+    With ``name`` (:meth:`LaneAction.kernel` makes it from :attr:`srkmk.RowMaps.fingerprint`, the
+    hash of what the user's functions compile to) the kernel is cached on disk under it, so a new
+    process with the same functions loads it instead of compiling it; row functions with the same
+    fingerprint share one kernel. Without it the kernel is compiled once per process and
+    combination."""
+    key = (variant, operations, maps) if name is None else name
+    if key not in _ROW_KERNELS:
+        _ROW_KERNELS[key] = lane_kernel(name or f"advance_rows_{variant}", variant, operations, maps,
+                                        cache=name is not None)
+    return _ROW_KERNELS[key]
 
 
 # --- compiled actions -----------------------------------------------------------------------------
@@ -940,11 +951,13 @@ class LaneAction:
         # by name: its kernels and operations are compiled functions of this process
         return _lane_action, (self.name,)
 
-    def kernel(self, variant: str, row_maps: tuple | None = None):
-        """Its lane kernel of ``variant`` for affine maps, or for user ``row_maps`` (:func:`row_maps`)."""
+    def kernel(self, variant: str, row_maps: tuple | None = None, fingerprint: str | None = None):
+        """Its lane kernel of ``variant`` for affine maps, or for user ``row_maps`` (:func:`row_maps`),
+        cached on disk when the row functions have a ``fingerprint`` (:func:`row_kernel`)."""
         if row_maps is None:
             return self.kernels[variant]
-        return row_kernel(variant, self.operations[variant], row_maps)
+        name = None if fingerprint is None else f"advance_rows_{self.name}_{variant}_{fingerprint}"
+        return row_kernel(variant, self.operations[variant], row_maps, name)
 
     def matrix_size(self, algebra) -> int:
         """The n of its scratch matrices for ``algebra`` (1 when it has none)."""

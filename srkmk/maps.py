@@ -18,12 +18,13 @@ States are flattened in C order: for SO(3), y[3 i + j] = Y[i, j].
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _jit
 from . import _validation as check
+from ._fingerprint import fingerprint
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,6 +115,12 @@ class RowMaps:
         m.
     dim : int
         Algebra dimension d.
+    fingerprint : str or None
+        A hash of what ``evaluate`` and ``jvp`` compile to (their code, constants, closures and the
+        globals they read; :mod:`srkmk._fingerprint`), under which the lane kernel bound to them is
+        cached on disk: a second process with the same functions loads it instead of compiling
+        it, and a changed body or constant compiles afresh. None when a function reads an object
+        that cannot be hashed; its kernel is then compiled once per process.
     """
 
     evaluate: Callable
@@ -121,6 +128,7 @@ class RowMaps:
     params: np.ndarray
     n_noise: int
     dim: int
+    fingerprint: str | None = field(init=False)
 
     def __post_init__(self):
         for name in ("evaluate", "jvp"):
@@ -129,6 +137,7 @@ class RowMaps:
         check.positive_int("n_noise", self.n_noise)
         check.positive_int("dim", self.dim)
         object.__setattr__(self, "params", np.ascontiguousarray(check.real_array("params", self.params)))
+        object.__setattr__(self, "fingerprint", fingerprint(self.evaluate, self.jvp))
         object.__setattr__(self, "evaluate", _jit.compile_rows(self.evaluate))
         object.__setattr__(self, "jvp", _jit.compile_rows(self.jvp))
 

@@ -191,7 +191,10 @@ def plan_stepper(solver: Solver, sde: ManifoldSDE) -> Stepper:
     if variant not in record.operations:
         return plain
     # affine maps run across paths in SIMD lanes; user row maps are called path by path inside the lanes
-    kernel = record.kernel(variant, None if isinstance(maps, AffineMaps) else _lanes.row_maps(maps.evaluate, maps.jvp))
+    if isinstance(maps, AffineMaps):
+        kernel = record.kernel(variant)
+    else:
+        kernel = record.kernel(variant, _lanes.row_maps(maps.evaluate, maps.jvp), maps.fingerprint)
     tableau, plan = plain.plan.kernel_data()
     # B_k/k!, k = 0..q, for the series (the closed form reads none)
     coefficients = np.array(_dexpinv_coefficients(plain.q or 0))

@@ -119,9 +119,10 @@ def test_se3star_sign_of_f(out04):
 
 
 def test_fast_path_for_a_user_model(out03):
-    # The row-function form of the SO(3) attitude model runs the compiled step and gives the
-    # numpy callables' answer to rounding (1e-12: ≤ 2^6 steps of O(1) rotations, a few ulp each).
+    # The row-function and affine forms of the SO(3) attitude model run the compiled step and give
+    # the numpy callables' answer to rounding (1e-12: ≤ 2^6 steps of O(1) rotations, a few ulp each).
     fast = read_json(out03, "examples_rn_so3.json")["fast_path"]
     assert fast["compiled"]
     assert fast["max_difference"] <= 1e-12
-    assert set(fast["timings_s"]) == {"row functions, first call", "row functions", "numpy callables"}
+    assert set(fast["timings_s"]) == {f"{form}, {call}" for form in ("row functions", "affine maps", "numpy callables")
+                                      for call in ("first call", "later call")}
