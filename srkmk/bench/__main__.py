@@ -18,7 +18,10 @@ generated from.
 * **Flops**: per path-step of each kernel, counted as it executes (:mod:`srkmk.bench.flops`),
   and the GFLOP/s the kernel alone reaches next to the core's scalar and AVX2 peaks.
 * **Two workers**, **linearity** in the number of paths, **several noises** (gSRK1 on S², m = 3),
-  **matrix actions** (Sym(4), SO(4); compiled against numpy callables).
+  **matrix actions** (Sym(4), SO(4); compiled against numpy callables). The numpy callables
+  multiply matrices through BLAS, whose threads fight other jobs for the cores: on a loaded
+  machine they ran 50 times slower than with ``OPENBLAS_NUM_THREADS=1``, which a shared machine
+  wants set.
 * **First solve**: ``import srkmk`` and a first solve of one path in fresh processes, with an
   empty numba cache and with the cache filled.
 * ``--figure1``: the paper-fidelity Figure 1 study (1000 paths, Δ = 2^-7 … 2^-14, reference

@@ -17,7 +17,10 @@ from __future__ import annotations
 import datetime
 import json
 import platform
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+
+import numpy as np
 
 from ..book.records import duration_text, machine
 from .timing import Spread
@@ -61,13 +64,10 @@ def _entry(name: str, label: str, unit: str, values) -> dict:
 def machine_record(load_before) -> dict:
     """The machine now (:func:`srkmk.book.records.machine`), with the load before the run, the
     versions of Python, numpy and numba, and the date."""
-    import numba  # the benchmark compiles with it; imported here only to read its version
-    import numpy
-
     now = machine()
     return {"cpu": now["cpu"], "cores": now["cores"], "load_before": list(load_before), "load_after": now["load"],
-            "numba_cache": now["numba_cache"], "python": platform.python_version(), "numpy": numpy.__version__,
-            "numba": numba.__version__, "date": _now()}
+            "numba_cache": now["numba_cache"], "python": platform.python_version(), "numpy": np.__version__,
+            "numba": _version("numba"), "date": _now()}
 
 
 def read(path=JSON_PATH) -> dict:
@@ -117,13 +117,11 @@ def _save(data: dict, path: Path) -> None:
     path.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n")
 
 
-def _version() -> str:
+def _version(package: str = "srkmk") -> str:
     try:
-        from importlib.metadata import version
-
-        return version("srkmk")
-    except Exception:  # not installed: the source tree's version is not known here
-        return "unknown"
+        return version(package)
+    except PackageNotFoundError:
+        return "not installed"
 
 
 def _value(value: float, unit: str) -> str:
