@@ -3,11 +3,13 @@ written by ``python -m srkmk.bench`` and ``python -m srkmk.bench record``), and 
 README's numbers cannot drift from what was measured. Rewrite the table with
 ``python -m srkmk.bench readme``."""
 import json
+import sys
 
 import numpy as np
 import pytest
 
 from srkmk.bench import costs
+from srkmk.bench.__main__ import main
 
 
 @pytest.fixture(scope="module")
@@ -56,3 +58,14 @@ def test_a_recorded_wall_time_joins_the_table(tmp_path, record):
     assert [q["name"] for q in data["quantities"]][:len(costs.MEASURED)] == list(costs.MEASURED)
     with pytest.raises(ValueError, match="must be one of"):
         costs.record("lunch", [1.0], None, path)
+
+
+def test_timing_a_command_records_its_wall_time(tmp_path, record):
+    path = tmp_path / "costs.json"
+    path.write_text(json.dumps(record))
+    sleep = [sys.executable, "-c", "import time; time.sleep(0.3)"]
+    assert main(["time", "fast-tests", "--json", str(path), "--", *sleep]) == 0
+    (fast,) = [q for q in costs.read(path)["quantities"] if q["name"] == "fast-tests"]
+    assert 0.3 <= fast["median"] < 60 and fast["n"] == 1 and fast["command"] == " ".join(sleep)
+    assert main(["time", "test-suite", "--json", str(path), "--", sys.executable, "-c", "raise SystemExit(3)"]) == 3
+    assert "test-suite" not in {q["name"] for q in costs.read(path)["quantities"]}

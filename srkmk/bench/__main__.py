@@ -124,14 +124,14 @@ def record(argv) -> None:
 
 def time_command(argv) -> int:
     parser = argparse.ArgumentParser(prog="python -m srkmk.bench time",
+                                     usage="python -m srkmk.bench time NAME [--json PATH] -- COMMAND...",
                                      description="Run a command and record its wall time in the cost JSON.")
     parser.add_argument("name", choices=sorted(costs.RECORDED))
     parser.add_argument("--json", default=costs.JSON_PATH)
-    parser.add_argument("command", nargs=argparse.REMAINDER, help="-- then the command")
-    args = parser.parse_args(argv)
-    command = args.command[1:] if args.command[:1] == ["--"] else args.command
-    if not command:
+    if "--" not in argv or argv.index("--") == len(argv) - 1:
         parser.error("give the command to time after --")
+    args = parser.parse_args(argv[:argv.index("--")])
+    command = argv[argv.index("--") + 1:]
     start = time.perf_counter()
     code = subprocess.run(command).returncode
     seconds = time.perf_counter() - start

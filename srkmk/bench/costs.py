@@ -98,6 +98,7 @@ def record(name: str, seconds: list[float], command: str | None = None, path=JSO
     with the load and the date now, to the JSON at ``path``."""
     if name not in RECORDED:
         raise ValueError(f"`name` must be one of {sorted(RECORDED)}, got {name!r}.")
+    path = Path(path)
     data = read(path)
     entry = _entry(name, RECORDED[name], SECONDS, seconds)
     now = machine()
