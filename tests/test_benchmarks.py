@@ -62,7 +62,8 @@ def test_a_tiny_run_records_what_it_printed(tmp_path, capsys):
     assert list(by_name) == list(costs.MEASURED)
     for name, q in by_name.items():
         values = np.array(q["values"])
-        assert q["n"] == len(values) == (1 if name in ("import", "first solve, cold", "first solve, warm") else 2)
+        once = name in ("import", "first solve, cold", "first solve, warm") or name.startswith("own ")
+        assert q["n"] == len(values) == (1 if once else 2)
         assert q["min"] == values.min() <= q["median"] == np.median(values) <= q["max"] == values.max(), name
         assert q["unit"] == costs.MEASURED[name][1]
         assert found[name].values == tuple(q["values"])
@@ -77,6 +78,9 @@ def test_a_tiny_run_records_what_it_printed(tmp_path, capsys):
     assert f"cold {found['first solve, cold'].text(1)} s" in out
     # a cold first solve compiles; the warm one reads the cache the cold one filled
     assert by_name["first solve, cold"]["median"] > by_name["first solve, warm"]["median"]
+    # a user's row functions: compiled in the first process, loaded in the next, then fast
+    rows = {key: by_name[f"own rows, {key}"]["median"] for key in ("cold", "cached", "later")}
+    assert rows["cold"] > rows["cached"] > rows["later"], rows
     assert data["machine"]["cores"] >= 1 and len(data["machine"]["load_before"]) == 3
     assert data["command"] == "python -m srkmk.bench --quick --paths 64 --level 6 --json " + str(path)
     table = costs.render(data)

@@ -502,13 +502,13 @@ def test_reproduction_rows_equal_the_chapters_records(book_build, run_notebook):
     assert [{k: v for k, v in row.items() if k != "chapter"} for row in own["claims"]] == \
         [row for name in sorted(records) for row in records[name]["claims"]]
     assert own["missing"] == []
-    # the list of what does not reproduce: every row with a negative verdict, in order
-    negative = {"does not reproduce", "control fails", "inconsistent"}
-    failed = [[cells[0], cells[2], cells[3], cells[4]] for cells in expected if cells[3] in negative]
+    # the list of what does not reproduce: every row whose verdict says it failed, in order
+    negative = {"does not reproduce", "control fails", "inconsistent", "fails", "disagrees"}
+    failed = [[cells[0], cells[2], cells[3]] for cells in expected if cells[3] in negative]
     failures = [t for t in page_tables(page)
-                if t and t[0] == ["chapter", "claim", "measured", "verdict", "set-up"]]
+                if t and t[0] == ["chapter", "claim", "measured", "verdict", "finding"]]
     assert len(failures) == (1 if failed else 0)
-    assert [[rendered(c) for c in row[1:]] for table in failures for row in table[1:]] == failed
+    assert [[rendered(c) for c in row[1:4]] for table in failures for row in table[1:]] == failed
 
 
 ORDER_CELL = re.compile(r"(-?\d+\.\d{3}) \[(-?\d+\.\d{3}), (-?\d+\.\d{3})\](?:, (.+))?$")

@@ -82,7 +82,7 @@ def test_failed_rows_are_grouped_by_finding(tmp_path):
     table = records.failures_table(chapters).splitlines()
     assert table[2].endswith("| **does not reproduce** | 1 |") and table[3].endswith("| **none** |")
     text = records.findings_text(chapters)
-    assert text.startswith("2 failed rows fall into 1 finding: 1 about the paper's claims and 0 about")
+    assert text.startswith("2 failed rows fall into 1 finding: 1 about the paper's claims, 0 about claims")
     assert "1. **Theorem 3.2's $q = 1$ for gSRK1.5** (1 row):" in text
     assert text.endswith("**1 failed row has no finding:** control: $A = 0$ ({doc}`05_underwater_vehicle`).")
     with pytest.raises(ValueError, match="`finding`"):

@@ -77,6 +77,8 @@ def run(argv=None) -> dict:
         ("Several noises:", lambda: speed.several_noises(args.paths, args.level, rounds)),
         ("Matrix actions, one worker:", lambda: speed.matrix_actions(args.paths, args.level, rounds)),
         ("First solve:", lambda: speed.first_solve(1 if args.quick else 3)),
+        (f"Your own model (gSRK1, S², m = 3, {args.paths} paths × 2^{args.level} steps):",
+         lambda: speed.own_model(args.paths, args.level, 1 if args.quick else 2)),
         ("Figure 1 study:", speed.figure1 if args.figure1 else None),
         ("Work-precision:", speed.work_precision if args.work_precision else None),
         ("Ensemble:", speed.ensemble if args.ensemble else None),
@@ -92,7 +94,8 @@ def run(argv=None) -> dict:
     print(f"peak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10:.0f} MB")
     path = args.json or (None if args.quick else costs.JSON_PATH)
     if path is not None:
-        sizes = {"gSRK1 on S2": f"{args.paths} paths × 2^{args.level} steps"}
+        sizes = {"gSRK1 on S2": f"{args.paths} paths × 2^{args.level} steps",
+                 "own numpy, first": f"gSRK1, {args.paths} paths × 2^{args.level} steps"}
         measured = {name: (found[name].values, sizes.get(name, size)) for name in costs.MEASURED}
         costs.write(measured, costs.machine_record(load), costs.command_line(argv if argv is not None else sys.argv[1:]),
                     path)

@@ -42,6 +42,11 @@ MEASURED = {
     "import": ("`import srkmk`", SECONDS),
     "first solve, cold": ("first solve of one path, fresh process, empty numba cache", SECONDS),
     "first solve, warm": ("first solve of one path, fresh process, numba cache filled", SECONDS),
+    "own numpy, first": ("your own model as numpy callables, first solve ({size})", SECONDS),
+    "own numpy, later": ("your own model as numpy callables, later solves", SECONDS),
+    "own rows, cold": ("your own model as row functions, first solve, empty numba cache", SECONDS),
+    "own rows, cached": ("your own model as row functions, first solve in a later process", SECONDS),
+    "own rows, later": ("your own model as row functions, later solves", SECONDS),
 }
 #: name -> label of the wall times recorded from outside the benchmark.
 RECORDED = {

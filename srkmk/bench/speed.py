@@ -6,6 +6,7 @@ process (:mod:`srkmk.bench.timing`).
 from __future__ import annotations
 
 import copy
+import json
 import os
 import subprocess
 import sys
@@ -320,6 +321,85 @@ def first_solve(rounds: int) -> dict[str, Spread]:
     out = {name: Spread.of(values) for name, values in seconds.items()}
     print(f"  first solve (one path, 2^10 steps) in a fresh process: cold {out['first solve, cold'].text(1)} s, "
           f"warm {out['first solve, warm'].text(1)} s; import srkmk {out['import'].text(2)} s ({rounds} rounds)")
+    return out
+
+
+#: The README's own model (Brownian motion on S² with the drift f_0(x) = κ (a·x) x × a and three
+#: constant noises) as numpy callables and as row functions; run as a script with the paths, the
+#: level and the forms, it prints the wall seconds of a first and a later solve of each form.
+OWN_MODEL = """
+import json, sys, time
+import numpy as np
+import srkmk as sk
+
+kappa, sigma, a = 2.0, 0.5, np.array([0.0, 0.0, 1.0])
+f0 = lambda x: kappa * (x @ a)[:, None] * np.cross(x, a)
+f = tuple(lambda x, k=k: np.broadcast_to(sigma * np.eye(3)[k], x.shape) for k in range(3))
+f_jvp = tuple(lambda x, dx: np.zeros_like(x) for _ in range(3))
+
+
+def evaluate(k, y, params, out):
+    if k == 0:
+        s = params[0] * y[2]
+        out[0], out[1], out[2] = s * y[1], -s * y[0], 0.0
+    else:
+        out[0] = out[1] = out[2] = 0.0
+        out[k - 1] = params[1]
+
+
+def jvp(k, y, dy, params, out):
+    out[0] = out[1] = out[2] = 0.0
+
+
+forms = {"numpy callables": sk.ManifoldSDE(sk.rotation(), f0, f, f_jvp),
+         "row functions": sk.ManifoldSDE.from_rows(sk.rotation(), evaluate, jvp, np.array([kappa, sigma]), 3)}
+n_paths, level = int(sys.argv[1]), int(sys.argv[2])
+seconds, finals = {}, {}
+for name in sys.argv[3:]:
+    for call in ("first", "later"):
+        start = time.perf_counter()
+        finals[name] = sk.solve(forms[name], np.array([0.6, 0.0, 0.8]), 1.0, 2.0**-level, sk.Solver("SRI2"),
+                                n_paths=n_paths, seed=3)
+        seconds[f"{name}, {call}"] = time.perf_counter() - start
+if len(finals) == 2:
+    seconds["difference"] = float(np.abs(finals["numpy callables"] - finals["row functions"]).max())
+print(json.dumps(seconds))
+"""
+
+
+def own_model(n_paths: int, level: int, rounds: int) -> dict[str, Spread]:
+    """The README's own model (:data:`OWN_MODEL`, ``n_paths`` × 2^level steps of gSRK1) in fresh
+    processes: each round one process with an empty ``NUMBA_CACHE_DIR`` times the first and a
+    later solve of both forms (the row functions' first solve compiles their kernel), and a second
+    process on the cache it filled times the row functions' first solve again (loaded, not
+    compiled)."""
+    found = {name: [] for name in ("own numpy, first", "own numpy, later", "own rows, cold", "own rows, cached",
+                                   "own rows, later")}
+    with tempfile.TemporaryDirectory() as folder:
+        script = os.path.join(folder, "own_model.py")
+        with open(script, "w") as fh:
+            fh.write(OWN_MODEL)
+        for r in range(rounds):
+            env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(folder, f"cache{r}"))
+            env.pop("SRKMK_DISABLE_JIT", None)
+
+            def seconds(*forms):
+                out = subprocess.run([sys.executable, script, str(n_paths), str(level), *forms], env=env,
+                                     capture_output=True, text=True, check=True)
+                return json.loads(out.stdout.strip().splitlines()[-1])
+
+            first, again = seconds("numpy callables", "row functions"), seconds("row functions")
+            assert first["difference"] <= 1e-12, first["difference"]   # the two forms solve the same SDE
+            for name, value in (("own numpy, first", first["numpy callables, first"]),
+                                ("own numpy, later", first["numpy callables, later"]),
+                                ("own rows, cold", first["row functions, first"]),
+                                ("own rows, cached", again["row functions, first"]),
+                                ("own rows, later", first["row functions, later"])):
+                found[name].append(value)
+    out = {name: Spread.of(values) for name, values in found.items()}
+    print(f"  numpy callables: first solve {out['own numpy, first'].text(2)} s, later {out['own numpy, later'].text(2)} s")
+    print(f"  row functions: first solve {out['own rows, cold'].text(2)} s with an empty cache, "
+          f"{out['own rows, cached'].text(2)} s from the cache, later {out['own rows, later'].text(2)} s ({rounds} rounds)")
     return out
 
 

@@ -70,7 +70,8 @@ NEGATIVE_VERDICTS = frozenset(words[1] for words in RULES.values())
 #: Verdicts that say a claim failed: the negative words of the order rules and of the bounds.
 FAILED_VERDICTS = NEGATIVE_VERDICTS | {"fails", "disagrees"}
 
-#: The book's findings: why a claim fails, each stated once. A chapter names the finding of a
+#: The book's findings: why a claim fails, each stated once, as (source, title, explanation), the
+#: source "paper", "literature" or "book" (an order no one claims). A chapter names the finding of a
 #: claim it records (:meth:`Chapter.claim`), and the reproduction page groups the failed rows by
 #: finding (:func:`findings_text`), so every failure is explained where it is listed.
 FINDINGS = {
@@ -96,6 +97,16 @@ FINDINGS = {
         "SRIW1 is built for strong order 1.5; its one-step mean error falls like $h^{5/2}$ on nonlinear "
         "problems, so gSRK1.5 and SRIW1 reach weak order 3/2, and order 2 only on linear ones "
         "({doc}`07_weak_convergence`)."),
+    "below-theorem": (
+        "book", "gSRK1.5 below Theorem 3.2's $q$",
+        "with $q = 0$ the truncation drops $-\\tfrac12[\\Omega, \\cdot\\,]$ as well, and gSRK1.5 falls to order 1, "
+        "as a $q$ below the theorem's $2\\gamma - 2$ may ({doc}`02_truncation`); the row checks that the "
+        "truncation matters, and no one claims 1.5 for it."),
+    "auv-coarse-steps": (
+        "book", "gEM on the vehicle at the steps we can afford",
+        "the vehicle's noise is strong, and at the coarse end of the affordable steps gEM's errors are still "
+        "of the size of the state (three noises, {doc}`06_several_noises`) or its local slope still rising "
+        "towards 1 (weak order, {doc}`07_weak_convergence`): the fit reaches outside the asymptotic range."),
     "heun-preasymptotic": (
         "literature", "Heun's strong order 1/2 at these steps",
         "on non-commuting noise Heun's error still carries a part that falls at order 1 over the measured "
@@ -364,8 +375,9 @@ def findings_text(chapters: list) -> str:
     numbers = _finding_numbers(failed)
     sources = [FINDINGS[key][0] for key in numbers]
     parts = [f"{_count(len(failed), 'failed row')} fall into {_count(len(numbers), 'finding')}: "
-             f"{sources.count('paper')} about the paper's claims and {sources.count('literature')} about "
-             "claims from the literature that the book tests.", ""]
+             f"{sources.count('paper')} about the paper's claims, {sources.count('literature')} about claims "
+             f"from the literature that the book tests, and {sources.count('book')} about orders the book "
+             "measures where no one claims them.", ""]
     for key, n in numbers.items():
         _, title, text = FINDINGS[key]
         count = sum(row.get("finding") == key for row in failed)
