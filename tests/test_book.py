@@ -584,3 +584,18 @@ def test_every_failed_row_belongs_to_a_finding(book_html):
     m = re.search(r"(\d+) failed rows? fall into (\d+) findings?", text)
     assert m, "the page does not count its failed rows and findings"
     assert (int(m.group(1)), int(m.group(2))) == (len(rows), len({row[-1] for row in rows}))
+
+
+#: The longest inline math a claim's text may hold: MathJax does not break math, so a longer one
+#: sets the least width of its table column (a 20-symbol SDE in a set-up pushed chapter 7's table
+#: past the page, with its set-up column behind a scrollbar).
+MAX_TABLE_MATH_SYMBOLS = 18
+
+
+def test_claims_hold_no_math_too_wide_for_a_table_column(run_notebook):
+    from test_book_sources import rendered_symbols
+
+    wide = [(name, key, math) for name, record in chapter_records(run_notebook).items()
+            for row in record["claims"] for key in ("claim", "setup", "paper") if isinstance(row[key], str)
+            for math in re.findall(r"\$([^$]+)\$", row[key]) if rendered_symbols(math) > MAX_TABLE_MATH_SYMBOLS]
+    assert wide == []
