@@ -133,10 +133,10 @@ def test_function_level_imports_only_defer_heavy_packages():
 
 
 def test_readme_layout_table_matches_the_tree():
-    # "What is where": every path it names exists, and every library module is named
+    # the README's table of paths: every path it names exists, and every library module is named
     readme = (PACKAGE.parent / "README.md").read_text()
-    table = readme[readme.index("## What is where"):]
-    table = table[:table.index("\n## ", 4)]
+    table = readme[readme.index("| path | contents |"):]
+    table = table[:table.index("\n\n")]
     named = set()
     for row in table.splitlines():
         if row.startswith("| `"):
@@ -145,7 +145,7 @@ def test_readme_layout_table_matches_the_tree():
     assert not missing, f"README names paths that do not exist: {missing}"
     modules = {str(p.relative_to(PACKAGE.parent)) for p in PACKAGE.glob("*.py")} - {"srkmk/__init__.py"}
     unnamed = sorted(m for m in modules if m not in named and "srkmk/models/" not in m)
-    assert not unnamed, f"README's 'What is where' does not name {unnamed}"
+    assert not unnamed, f"README's table of paths does not name {unnamed}"
 
 
 #: The integrator's own subpackages; everything else under srkmk/ is the core.
