@@ -211,7 +211,7 @@ def test_no_jit_fallback_runs_and_agrees(tmp_path):
 # --- the lane kernels (srkmk._lanes): partial lanes, chunkings, per-path flags -------------------------
 
 @pytest.mark.parametrize("name", ["AUV on se(3)*", "S^2 m=3", "SO(3) m=1", "R^4 m=2", "Sym(4) m=1", "SO(4) m=2"])
-@pytest.mark.parametrize("n_paths", [1, 7, 1001])
+@pytest.mark.parametrize("n_paths", [1, 7, 105])  # 105 = 64 + 41: a full lane and a partial one
 def test_lanes_equal_generic_for_path_counts_off_the_lane_width(name, n_paths):
     assert n_paths % LANES  # a partial last lane (1 and 7: the only lane)
     sde, y0 = MANIFOLDS[name]()
