@@ -279,20 +279,27 @@ def sriw1_written_out(drift: Callable, diffusion: Callable, x0, h: float, dW, I1
     dW = check.real_array("dW", dW)
     dW = dW.reshape(dW.shape[0], dW.shape[-1])
     I10 = check.real_array("I10", I10).reshape(dW.shape)
-    x, sh = _initial(x0, dW.shape[1]), float(np.sqrt(h))
+    x = _initial(x0, dW.shape[1])
     for w, J in zip(dW, I10):
-        I11, I111 = (w * w - h) / 2, (w**3 - 3 * h * w) / 6
-        a, b = drift(x), diffusion(x)
-        b2 = diffusion(x + 0.25 * h * a + 0.5 * sh * b)
-        b3 = diffusion(x + h * a - sh * b)
-        b4 = diffusion(x + 0.25 * h * a + sh * (-5 * b + 3 * b2 + 0.5 * b3))
-        a2 = drift(x + 0.75 * h * a + 1.5 * b * (J / h))
-        x = (x + h * (a + 2 * a2) / 3
-             + (-w - I11 / sh + 2 * J / h - 2 * I111 / h) * b
-             + (4 * w / 3 + 4 * I11 / (3 * sh) - 4 * J / (3 * h) + 5 * I111 / (3 * h)) * b2
-             + (2 * w / 3 - I11 / (3 * sh) - 2 * J / (3 * h) - 2 * I111 / (3 * h)) * b3
-             + (I111 / h) * b4)
+        x = _sriw1_step(x, h, w, J, drift, diffusion)
     return x
+
+
+def _sriw1_step(x, h: float, w, J, drift: Callable, diffusion: Callable):
+    """One step of SRI1W1 written out (the formula of :func:`sriw1_written_out`), in whatever
+    layout ``x``, ``w`` = ΔW and ``J`` = I_(1,0) broadcast in."""
+    sh = float(np.sqrt(h))
+    I11, I111 = (w * w - h) / 2, (w**3 - 3 * h * w) / 6
+    a, b = drift(x), diffusion(x)
+    b2 = diffusion(x + 0.25 * h * a + 0.5 * sh * b)
+    b3 = diffusion(x + h * a - sh * b)
+    b4 = diffusion(x + 0.25 * h * a + sh * (-5 * b + 3 * b2 + 0.5 * b3))
+    a2 = drift(x + 0.75 * h * a + 1.5 * b * (J / h))
+    return (x + h * (a + 2 * a2) / 3
+            + (-w - I11 / sh + 2 * J / h - 2 * I111 / h) * b
+            + (4 * w / 3 + 4 * I11 / (3 * sh) - 4 * J / (3 * h) + 5 * I111 / (3 * h)) * b2
+            + (2 * w / 3 - I11 / (3 * sh) - 2 * J / (3 * h) - 2 * I111 / (3 * h)) * b3
+            + (I111 / h) * b4)
 
 
 def _cross(a, b):
@@ -308,6 +315,8 @@ def paths_first_auv(scheme: str, n_paths: int, n_steps: int, T: float = 1.0, see
     ``increments`` = (ΔW, I_(1,0)), each (n_steps, n_paths), replaces the normals drawn here
     (for checking against srkmk). Returns the final states (n_paths, 6).
     """
+    if scheme not in ("EM", "SRI2", "SRIW1"):
+        raise ValueError(f"`scheme` must be 'EM', 'SRI2' or 'SRIW1', got {scheme!r}.")
     (a0, b0), (a1, b1) = [(s[:3], s[3:]) for s in (params or AUVParameters()).scalings]
 
     def field(y, a, b):  # F(y) = (π × aπ + p × bp, p × aπ)
@@ -332,23 +341,15 @@ def paths_first_auv(scheme: str, n_paths: int, n_steps: int, T: float = 1.0, see
             I10 = i10(h, dW, rng.standard_normal((n_paths, 1)))
         else:
             dW, I10 = increments[0][n][:, None], increments[1][n][:, None]
+        if scheme == "SRIW1":  # Rößler (2010), SRI1W1
+            y = _sriw1_step(y, h, dW, I10, drift, lambda z: field(z, a1, b1))
+            continue
         a, b = drift(y), field(y, a1, b1)
         if scheme == "EM":
             y = y + h * a + dW * b
-        elif scheme == "SRI2":  # Rößler (2010), SRI2, scalar noise
+        else:  # Rößler (2010), SRI2, scalar noise
             bp, bm = field(y + h * a + sh * b, a1, b1), field(y + h * a - sh * b, a1, b1)
             y = y + 0.5 * h * (a + drift(y + h * a)) + dW * b + (dW * dW - h) / (4 * sh) * (bp - bm)
-        else:  # Rößler (2010), SRI1W1
-            I11, I111 = (dW * dW - h) / 2, (dW**3 - 3 * h * dW) / 6
-            b2 = field(y + 0.25 * h * a + 0.5 * sh * b, a1, b1)
-            b3 = field(y + h * a - sh * b, a1, b1)
-            b4 = field(y + 0.25 * h * a + sh * (-5 * b + 3 * b2 + 0.5 * b3), a1, b1)
-            a2 = drift(y + 0.75 * h * a + 1.5 * b * I10 / h)
-            y = (y + h * (a + 2 * a2) / 3
-                 + (-dW - I11 / sh + 2 * I10 / h - 2 * I111 / h) * b
-                 + (4 * dW / 3 + 4 * I11 / (3 * sh) - 4 * I10 / (3 * h) + 5 * I111 / (3 * h)) * b2
-                 + (2 * dW / 3 - I11 / (3 * sh) - 2 * I10 / (3 * h) - 2 * I111 / (3 * h)) * b3
-                 + (I111 / h) * b4)
     return y
 
 
