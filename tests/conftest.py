@@ -18,9 +18,12 @@ Markers, applied here by the fixtures a test uses, so that no test file has to r
   expression that names them (``-m slow``); any other selection leaves them out. (pytest's
   ``addopts = "-m 'not slow'"`` would do that only until a command line passes its own ``-m``,
   which replaces it.)
+- ``cold``: set by hand on the tests that compile kernels in fresh processes with an empty numba
+  cache (the cold-against-warm bits, a user's kernel loaded by a second process, the benchmark's
+  cold first solve); a warm cache cannot speed them up.
 
 ``python -m pytest`` runs all but the slow tests; ``python -m pytest -m "not notebook and not
-book"`` runs the library's tests alone.
+book and not cold"`` runs the library's tests alone, the test loop while working on the library.
 """
 from __future__ import annotations
 

@@ -53,6 +53,7 @@ def test_the_baseline_evaluates_each_stage_point_once(scheme, drifts, diffusions
     assert calls == {"a": drifts * 2**4, "b": diffusions * 2**4}
 
 
+@pytest.mark.cold
 def test_a_tiny_run_records_what_it_printed(tmp_path, capsys):
     path = tmp_path / "costs.json"
     found = main(["--quick", "--paths", "64", "--level", "6", "--json", str(path)])

@@ -67,5 +67,6 @@ def test_timing_a_command_records_its_wall_time(tmp_path, record):
     assert main(["time", "fast-tests", "--json", str(path), "--", *sleep]) == 0
     (fast,) = [q for q in costs.read(path)["quantities"] if q["name"] == "fast-tests"]
     assert 0.3 <= fast["median"] < 60 and fast["n"] == 1 and fast["command"] == " ".join(sleep)
+    before = path.read_text()
     assert main(["time", "test-suite", "--json", str(path), "--", sys.executable, "-c", "raise SystemExit(3)"]) == 3
-    assert "test-suite" not in {q["name"] for q in costs.read(path)["quantities"]}
+    assert path.read_text() == before   # a failed command records nothing

@@ -318,6 +318,7 @@ def test_advance_and_simulate_take_any_real_state_array(kind):
                           sk.simulate(sde, expected.copy(), [(sk.Solver("SRIW1"), 8)], path)[0])
 
 
+@pytest.mark.cold
 def test_a_cold_and_a_warm_cache_give_the_same_bits(tmp_path):
     """Kernels compiled in the process and kernels loaded from the disk cache agree bit for bit; the
     kernels compiled from one template with the same signature (se(3)* with the series, the closed

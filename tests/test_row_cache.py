@@ -61,6 +61,7 @@ def run(script: Path, cache: Path) -> dict:
 
 
 @pytest.mark.skipif(not _jit.AVAILABLE, reason="the disk cache is numba's")
+@pytest.mark.cold
 def test_a_second_process_loads_a_user_row_model_from_the_cache(tmp_path):
     script = tmp_path / "model.py"
     script.write_text(MODEL)

@@ -52,7 +52,7 @@ MEASURED = {
 RECORDED = {
     "book-build": "book build, `jupyter-book build . -W`",
     "test-suite": "all tests, `python -m pytest`",
-    "fast-tests": "fast tests, `python -m pytest -m \"not notebook and not book\"`",
+    "fast-tests": "the library's tests, `python -m pytest -m \"not notebook and not book and not cold\"`",
 }
 
 
