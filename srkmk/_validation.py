@@ -35,6 +35,15 @@ def nonnegative_int(name: str, value) -> int:
     return int(value)
 
 
+def state_shape(name: str, value) -> tuple[int, ...]:
+    """Return ``value`` after checking that it is the shape of one state: a non-empty tuple of
+    positive ints."""
+    if not isinstance(value, tuple) or not value or not all(
+            isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in value):
+        raise ValueError(f"`{name}` must be a non-empty tuple of positive ints, e.g. (3,) or (3, 3), got {value!r}.")
+    return value
+
+
 def truncation_index(value) -> int | None:
     """Validate a dexp^{-1} truncation index: ``None`` (closed form) or an int >= 0."""
     if value is None:

@@ -61,9 +61,7 @@ class Action:
         if not isinstance(self.name, str):
             raise TypeError(f"`name` must be a string that describes the action, got {self.name!r}.")
         _algebra_argument("algebra", self.algebra)
-        shape = self.state_shape
-        if not isinstance(shape, tuple) or not shape or not all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in shape):
-            raise ValueError(f"`state_shape` must be a non-empty tuple of positive ints, got {shape!r}.")
+        shape = check.state_shape("state_shape", self.state_shape)
         check.function("act", self.act, "(Ω (paths, d), y (paths, *state_shape)) -> (paths, *state_shape)")
         check.function("generator", self.generator, "(v (paths, d), y) -> (paths, *state_shape)")
         if self.generator_jvp is not None:

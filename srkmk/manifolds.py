@@ -48,10 +48,8 @@ class Manifold:
         for key in ("name", "fix"):
             if not isinstance(getattr(self, key), str) or not getattr(self, key):
                 raise ValueError(f"`{key}` must be a non-empty string, got {getattr(self, key)!r}.")
-        shape = self.state_shape
-        if shape is not None and (not isinstance(shape, tuple) or not shape or not all(
-                isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in shape)):
-            raise ValueError(f"`state_shape` must be a non-empty tuple of positive ints or None, got {shape!r}.")
+        if self.state_shape is not None:
+            check.state_shape("state_shape", self.state_shape)
         check.function("residual", self.residual, "(paths, *state_shape) -> (paths,)")
         object.__setattr__(self, "tolerance", check.positive_float("tolerance", self.tolerance))
 
