@@ -8,6 +8,8 @@ import sys
 import numpy as np
 import pytest
 
+from srkmk import _jit
+
 from srkmk.bench import costs
 from srkmk.bench.__main__ import main
 
@@ -67,6 +69,7 @@ def test_timing_a_command_records_its_wall_time(tmp_path, record):
     assert main(["time", "fast-tests", "--json", str(path), "--", *sleep]) == 0
     (fast,) = [q for q in costs.read(path)["quantities"] if q["name"] == "fast-tests"]
     assert 0.3 <= fast["median"] < 60 and fast["n"] == 1 and fast["command"] == " ".join(sleep)
+    assert fast["cache"] == _jit.cache_state() and f"{fast['cache']} numba cache |" in costs.render(costs.read(path))
     before = path.read_text()
     assert main(["time", "test-suite", "--json", str(path), "--", sys.executable, "-c", "raise SystemExit(3)"]) == 3
     assert path.read_text() == before   # a failed command records nothing

@@ -46,6 +46,7 @@ import subprocess
 import sys
 import time
 
+from .. import _jit
 from . import costs, speed
 
 
@@ -135,13 +136,14 @@ def time_command(argv) -> int:
         parser.error("give the command to time after --")
     args = parser.parse_args(argv[:argv.index("--")])
     command = argv[argv.index("--") + 1:]
+    cache = _jit.cache_state()
     start = time.perf_counter()
     code = subprocess.run(command).returncode
     seconds = time.perf_counter() - start
     if code:
         print(f"`{' '.join(command)}` failed (exit {code}) after {seconds:.1f} s; nothing recorded")
         return code
-    costs.record(args.name, [seconds], " ".join(command), args.json)
+    costs.record(args.name, [seconds], " ".join(command), args.json, cache)
     print(f"recorded {args.name}: {seconds:.1f} s in {args.json}")
     return 0
 

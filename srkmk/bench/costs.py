@@ -98,9 +98,11 @@ def write(measured: dict[str, tuple[list, str]], machine_info: dict, command: st
     return data
 
 
-def record(name: str, seconds: list[float], command: str | None = None, path=JSON_PATH) -> dict:
+def record(name: str, seconds: list[float], command: str | None = None, path=JSON_PATH,
+           cache: str | None = None) -> dict:
     """Add (or replace) the recorded wall time ``name`` (one of :data:`RECORDED`), in seconds,
-    with the load and the date now, to the JSON at ``path``."""
+    with the load and the date now and the numba cache state at the command's start (``cache``,
+    as :func:`srkmk._jit.cache_state` gives it, when known), to the JSON at ``path``."""
     if name not in RECORDED:
         raise ValueError(f"`name` must be one of {sorted(RECORDED)}, got {name!r}.")
     path = Path(path)
@@ -110,7 +112,7 @@ def record(name: str, seconds: list[float], command: str | None = None, path=JSO
     if now["cpu"] != data["machine"]["cpu"]:
         raise ValueError(f"this machine ({now['cpu']}) is not the benchmark's ({data['machine']['cpu']}): "
                          "record on the machine the table names, or run the benchmark here first.")
-    entry.update(date=_now(), load=now["load"], command=command)
+    entry.update(date=_now(), load=now["load"], command=command, cache=cache)
     recorded = [q for q in data["quantities"] if q["name"] in RECORDED and q["name"] != name] + [entry]
     data["quantities"] = ([q for q in data["quantities"] if q["name"] not in RECORDED]
                           + sorted(recorded, key=lambda q: list(RECORDED).index(q["name"])))
@@ -153,7 +155,8 @@ def render(data: dict) -> str:
              "|---|---|---|---|"]
     for q in data["quantities"]:
         unit = "" if q["unit"] in (SECONDS, TIMES) else f" {q['unit']}"
-        lines.append(f"| {q['label']} | {_value(q['median'], q['unit'])}{unit} | "
+        label = q["label"] + (f", {q['cache']} numba cache" if q.get("cache") else "")
+        lines.append(f"| {label} | {_value(q['median'], q['unit'])}{unit} | "
                      f"{_value(q['min'], q['unit'])} – {_value(q['max'], q['unit'])} | {q['n']} |")
     return "\n".join(lines)
 
