@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from srkmk import _jit
-
 from srkmk.bench import costs
 from srkmk.bench.__main__ import main
 
